@@ -347,6 +347,11 @@ enum Command {
         /// Initial action standard deviation (SignBot: 1.0).
         #[arg(long, default_value_t = 1.0)]
         init_std: f32,
+        /// Scale of the actor output layer's initial weights (default: 1, PyTorch's
+        /// initialization, for --base default-pose; 0.01 for a residual policy, which then starts
+        /// as its base).
+        #[arg(long)]
+        output_init_scale: Option<f32>,
         /// Entropy bonus coefficient (the 0.01; SignBot's code uses 0.005).
         #[arg(long, default_value_t = 0.01)]
         entropy_coef: f64,
@@ -642,6 +647,7 @@ fn main() -> ExitCode {
             resume,
             seed,
             init_std,
+            output_init_scale,
             entropy_coef,
             no_randomize,
             no_pushes,
@@ -664,6 +670,7 @@ fn main() -> ExitCode {
                 resume: resume.as_deref(),
                 seed,
                 init_std,
+                output_init_scale,
                 entropy_coef,
                 no_randomize,
                 no_pushes,

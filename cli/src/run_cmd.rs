@@ -23,7 +23,7 @@ pub(crate) enum LowerChoice {
     PdStand,
     /// Legs follow the reference joint positions by PD, no balance: whole-body tracking.
     WholeBody,
-    /// Legs at the default pose, ankle pitch moved to keep the centre of mass over the feet.
+    /// Model-based standing balance: capture-point ankle torques, the hips holding the heading and pitch.
     AnkleBalance,
     /// The trained PPO policy in --policy (SignBot's lower body).
     Ppo,

@@ -43,6 +43,7 @@ pub(crate) struct TrainArgs<'a> {
     pub(crate) resume: Option<&'a Path>,
     pub(crate) seed: u64,
     pub(crate) init_std: f32,
+    pub(crate) output_init_scale: Option<f32>,
     pub(crate) entropy_coef: f64,
     pub(crate) no_randomize: bool,
     pub(crate) no_pushes: bool,
@@ -109,6 +110,10 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
                 ..TrainerConfig::default()
             };
             config.network.init_std = args.init_std;
+            config.network.output_init_scale = args.output_init_scale.unwrap_or(match args.base {
+                LowerBase::DefaultPose => 1.0,
+                _ => 0.01,
+            });
             config.ppo.entropy_coef = args.entropy_coef;
             // SignBot's critic also reads 1448 always-zero slots (rl.md §11.4); they change
             // nothing but cost time, so it reads the first 763 (history, proprio, demo).

@@ -45,6 +45,10 @@ impl ActorInput {
     }
 }
 
+fn unit_scale() -> f32 {
+    1.0
+}
+
 /// How the state-independent action std is parameterized.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -74,6 +78,11 @@ pub struct NetworkConfig {
     pub critic_inputs: Option<usize>,
     /// Initial action std (SignBot 1.0).
     pub init_std: f32,
+    /// Scale of the actor output layer's initial weights and biases (1.0: PyTorch's
+    /// U(±1/√fan_in), as rsl_rl). A residual policy (actions added to a model-based base) uses a
+    /// small value so it starts as its base, not as the base plus a random offset.
+    #[serde(default = "unit_scale")]
+    pub output_init_scale: f32,
     /// The std's parameterization (SignBot: direct).
     pub std_param: StdParam,
 }
@@ -88,6 +97,7 @@ impl Default for NetworkConfig {
             critic_hidden: vec![512, 256, 128],
             critic_inputs: None,
             init_std: 1.0,
+            output_init_scale: 1.0,
             std_param: StdParam::Direct,
         }
     }
@@ -325,7 +335,8 @@ impl NetworkConfig {
                 ));
             }
         }
-        positive("network.init_std", self.init_std as f64)
+        positive("network.init_std", self.init_std as f64)?;
+        positive("network.output_init_scale", self.output_init_scale as f64)
     }
 
     /// Number of values the critic reads.

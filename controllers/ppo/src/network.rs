@@ -43,6 +43,14 @@ impl Dense {
         })
     }
 
+    /// Multiplies the weights and the bias (before training).
+    fn scale(&mut self, factor: f32) -> Result<(), PpoError> {
+        let factor = f64::from(factor);
+        self.weight = Var::from_tensor(&self.weight.as_tensor().affine(factor, 0.0)?)?;
+        self.bias = Var::from_tensor(&self.bias.as_tensor().affine(factor, 0.0)?)?;
+        Ok(())
+    }
+
     fn forward(&self, x: &Tensor) -> Result<Tensor, PpoError> {
         let y = x
             .matmul(&self.weight.t()?)?
@@ -134,13 +142,17 @@ impl ActorCritic {
         } else {
             (Vec::new(), None, 0)
         };
-        let actor = mlp(
+        let mut actor = mlp(
             "actor",
             features + a.proprio + a.demo,
             &config.actor_hidden,
             action_size,
             rng,
         )?;
+        if config.output_init_scale != 1.0 {
+            let head = actor.last_mut().expect("an MLP has an output layer");
+            head.scale(config.output_init_scale)?;
+        }
         let critic = mlp(
             "critic",
             config.critic_size(observation_size),
@@ -304,8 +316,34 @@ mod tests {
             critic_hidden: vec![12],
             critic_inputs: Some(10),
             init_std: 1.0,
+            output_init_scale: 1.0,
             std_param: StdParam::Direct,
         }
+    }
+
+    #[test]
+    fn output_init_scale_shrinks_only_the_initial_action_mean() {
+        // Same seed, same draws: a residual policy's head starts 100 times smaller, the rest equal.
+        let full = ActorCritic::new(&small(), 20, 3, &mut Rng::seed(4)).unwrap();
+        let residual_config = NetworkConfig {
+            output_init_scale: 0.01,
+            ..small()
+        };
+        let residual = ActorCritic::new(&residual_config, 20, 3, &mut Rng::seed(4)).unwrap();
+        let obs = batch((0..20).map(|i| (i as f32 * 0.4).sin()).collect(), 1, 20).unwrap();
+        let a = values(&full.actor_mean(&obs).unwrap()).unwrap();
+        let b = values(&residual.actor_mean(&obs).unwrap()).unwrap();
+        for (x, y) in a.iter().zip(&b) {
+            assert!((0.01 * x - y).abs() < 1e-6, "{x} vs {y}");
+        }
+        assert!(a.iter().any(|x| x.abs() > 1e-3));
+        assert_eq!(
+            values(&full.value(&obs).unwrap()).unwrap(),
+            values(&residual.value(&obs).unwrap()).unwrap()
+        );
+        let mut zero = small();
+        zero.output_init_scale = 0.0;
+        assert!(zero.validate(20).is_err());
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! Both traits are small and object-safe; beside each sits a trivial implementation
 //! ([`PdStand`] for the lower body, [`tracker::ReferenceTracker`] for the upper body).
 
+mod balance;
 mod decoupled;
 pub mod episode;
 mod error;
@@ -19,9 +20,10 @@ mod reference;
 pub mod reward;
 pub mod tracker;
 
+pub use balance::AnkleBalance;
 pub use decoupled::DecoupledController;
 pub use error::ControlError;
-pub use lower::{AnkleBalance, PdStand, WholeBodyPd};
+pub use lower::{PdStand, WholeBodyPd};
 pub use reference::{roll_pitch_yaw, ReferenceSample, ReferenceSampler};
 pub use tracker::{ReferenceTracker, TrackerConfig};
 

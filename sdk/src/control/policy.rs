@@ -283,7 +283,8 @@ impl LowerBodyController for PolicyLowerBody {
     }
 }
 
-/// q* = (base target or q0) + scale·clip(a) on the action DoFs.
+/// q* = (base target or q0) + scale·clip(a) on the action DoFs; the feed-forward is the base's
+/// (or 0).
 fn apply_actions(
     base: &mut Option<Box<dyn LowerBodyController>>,
     input: &ControlInput<'_>,
@@ -294,16 +295,17 @@ fn apply_actions(
     out: &mut JointTargets,
 ) -> Result<(), ControlError> {
     match base {
+        // The base's feed-forward torques stay (a balance's ankle torques).
         Some(b) => b.update(input, out)?,
         None => {
             for &(d, _) in actions {
                 out.q[d] = pose[d];
+                out.feedforward[d] = 0.0;
             }
         }
     }
     for (&(d, clip), a) in actions.iter().zip(raw) {
         out.q[d] += scale * a.clamp(-clip, clip);
-        out.feedforward[d] = 0.0;
     }
     Ok(())
 }

@@ -29,7 +29,7 @@ pub(crate) fn run(backend: &dyn PhysicsBackend, spec: &EmbodimentSpec) -> Vec<Ca
             name: "stands_10s_height",
             unit: "m",
             run: stand_height,
-            description: "The robot under PD at its default pose for 10 s (legged: ankle targets keep the CoM over the feet): the largest change of the root height after it settles (0.5 s).",
+            description: "The robot under PD at its default pose for 10 s (legged: the SDK's ankle balance keeps the CoM's capture point over the feet): the largest change of the root height after it settles (0.5 s).",
         },
         Case {
             name: "stands_10s_tilt",
@@ -69,9 +69,9 @@ struct StandRun {
 /// Runs the robot 10 s at its default pose. A legged robot on flat feet is an inverted pendulum
 /// on its ankle servos (H1: 2 × 40 N·m/rad against m g h ≈ 460 N·m/rad), which no simulator can
 /// keep up on constant targets; so, as any standing controller does, the SDK's
-/// [`AnkleBalance`] moves its ankle-pitch targets at the control rate to keep the centre of mass
-/// (the SDK's, from the backend's q) over the centre of the feet. Every other joint keeps its
-/// default target. Wheeled robots get constant targets.
+/// [`AnkleBalance`] sets its ankle torques at the control rate to keep the centre of mass's
+/// capture point (the SDK's, from the backend's q and v) over the feet, and its hip yaws to hold
+/// the heading. Every other joint keeps its default target. Wheeled robots get constant targets.
 fn stand(t: &Target<'_>) -> Result<StandRun, SimError> {
     t.stand.get_or_init(|| run_stand(t)).clone()
 }
@@ -120,7 +120,7 @@ fn run_stand(t: &Target<'_>) -> Result<StandRun, SimError> {
                 })?;
             world.command(Command::Pd {
                 targets: &targets.q,
-                feedforward: None,
+                feedforward: Some(&targets.feedforward),
             })?;
         }
         world.step()?;
