@@ -258,9 +258,12 @@ pub(crate) fn run(args: &EvalArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
 }
 
 fn markdown(spec: &EmbodimentSpec, rows: &[Row], args: &EvalArgs<'_>, sentences: usize) -> String {
-    let pm = |m: &signbot::control::episode::MeanStd| format!("{:.4} ± {:.4}", m.mean, m.std);
+    let pm = |m: &signbot::control::episode::MeanStd| {
+        let decimals = significant_decimals(m.mean, 3);
+        format!("{:.*} ± {:.*}", decimals, m.mean, decimals, m.std)
+    };
     let mut out = format!(
-        "# Table I on {} — {} sentence(s), seeds {:?}, pushes {}, domain randomization {}\n\nMean squared errors (mean ± std over episodes): DoF position [rad²], yaw [rad²], linear velocity [(m/s)²], roll & pitch [rad²]; cumulative reward (SignBot's weights); survival.\n\n",
+        "# Table I on {} — {} sentence(s), seeds {:?}, pushes {}, domain randomization {}\n\nMean squared errors (mean ± std over episodes): DoF position [rad²], yaw [rad²], linear velocity [(m/s)²], roll & pitch [rad²]; cumulative reward (SignBot's weights); survival. Errors average over the ticks an episode lasted: one that falls is scored up to its fall.\n\n",
         spec.name(),
         sentences,
         args.seeds,
@@ -292,4 +295,35 @@ fn markdown(spec: &EmbodimentSpec, rows: &[Row], args: &EvalArgs<'_>, sentences:
         out.push('\n');
     }
     out
+}
+
+/// Decimals that show `x` with `digits` significant digits (at least 1, at most 9): the errors
+/// span 1e-5 to 1e-1 rad², so a fixed 4 decimals would print the small ones as 0.0000.
+fn significant_decimals(x: f64, digits: i32) -> usize {
+    if x == 0.0 || !x.is_finite() {
+        return 4;
+    }
+    (digits - 1 - x.abs().log10().floor() as i32).clamp(1, 9) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::significant_decimals;
+
+    #[test]
+    fn small_errors_keep_three_significant_digits_in_the_table() {
+        assert_eq!(
+            format!("{:.*}", significant_decimals(0.0711, 3), 0.0711),
+            "0.0711"
+        );
+        assert_eq!(
+            format!("{:.*}", significant_decimals(8.34e-5, 3), 8.34e-5),
+            "0.0000834"
+        );
+        assert_eq!(
+            format!("{:.*}", significant_decimals(106.17, 3), 106.17),
+            "106.2"
+        );
+        assert_eq!(significant_decimals(0.0, 3), 4);
+    }
 }
