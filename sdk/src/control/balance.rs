@@ -23,10 +23,6 @@ use crate::model::{Geometry, ModelData, RobotModel, StateError};
 /// - **Heading and trunk: the hips servo the base to the reference's yaw and pitch.** With
 ///   the feet planted, turning a hip joint by δ turns the base by −δ, so the hip-yaw and
 ///   hip-pitch targets are q + k·(base angle − reference angle).
-/// - **A CoM offset estimate.** Standing still, the CoP the ankles hold is where the real CoM
-///   is; a CoP that stays off the middle (a payload, a shifted torso: SignBot's randomization
-///   moves the torso's CoM by up to 7 cm) is integrated, with a 3 s time constant and at most
-///   5 cm, into the CoM the capture point is computed from.
 /// - Every other leg joint holds the default pose; a foot in the air is held flat.
 ///
 /// It does not step: a push whose capture point leaves the feet still topples it. The learned
@@ -74,8 +70,6 @@ pub struct AnkleBalance {
     dcm_gain: f64,
     yaw_gain: f64,
     pitch_gain: f64,
-    /// The estimated offset of the real CoM ahead of the model's [m].
-    com_offset: f64,
 }
 
 /// A DoF the balance drives beyond holding it: its axis sign and limits.
@@ -111,12 +105,6 @@ impl AnkleBalance {
     pub const DEFAULT_PITCH_GAIN: f64 = 4.0;
     /// How much of the CoP range is kept as a margin at each end.
     const COP_MARGIN: f64 = 0.05;
-    /// How fast the CoM offset estimate follows [s].
-    const COM_OFFSET_TIME_CONSTANT: f64 = 3.0;
-    /// Below this CoM speed [m/s] the robot counts as standing still for the offset estimate.
-    const STILL_SPEED: f64 = 0.05;
-    /// The largest CoM offset estimated [m].
-    const MAX_COM_OFFSET: f64 = 0.05;
     /// A foot carrying less than this [N] is in the air.
     const MIN_LOAD: f64 = 5.0;
 
@@ -197,7 +185,6 @@ impl AnkleBalance {
             dcm_gain: Self::DEFAULT_DCM_GAIN,
             yaw_gain: Self::DEFAULT_YAW_GAIN,
             pitch_gain: Self::DEFAULT_PITCH_GAIN,
-            com_offset: 0.0,
         })
     }
 
@@ -231,7 +218,6 @@ impl AnkleBalance {
         q: &[f64],
         v: &[f64],
         loads: &[f64],
-        period: f64,
     ) -> Result<Option<Vec<f64>>, StateError> {
         let total: f64 = loads.iter().filter(|&&f| f > Self::MIN_LOAD).sum();
         if total <= 0.0 {
@@ -298,20 +284,9 @@ impl AnkleBalance {
         let middle = (0.5 * (heel.max(-even) + toe.min(even))).clamp(lo, hi);
         let height = (com.z - ground / n).max(0.1);
         let omega = (g / height).sqrt();
-        let x = (com - ankle).dot(&forward) + self.com_offset;
+        let x = (com - ankle).dot(&forward);
         let dcm = x + com_velocity.dot(&forward) / omega;
         let cop = (middle + (1.0 + self.dcm_gain / omega) * (dcm - middle)).clamp(lo, hi);
-        // Standing still, the CoP the ankles hold is where the real CoM is: a CoP that stays off
-        // the middle means the real CoM is off the model's (a payload, a shifted torso), and the
-        // offset estimate integrates it away. Not while a push moves the robot or the CoP is at
-        // its limit: that is dynamics, not an offset.
-        let quasi_static =
-            com_velocity.dot(&forward).abs() < Self::STILL_SPEED && cop > lo && cop < hi;
-        if quasi_static && loads.iter().all(|&f| f > Self::MIN_LOAD) {
-            self.com_offset = (self.com_offset
-                + period / Self::COM_OFFSET_TIME_CONSTANT * (cop - middle))
-                .clamp(-Self::MAX_COM_OFFSET, Self::MAX_COM_OFFSET);
-        }
         // The torque F·p, shared by the ankles in proportion to what each can hold.
         let torque = total * cop;
         let (share, capacity_sum) = if torque >= 0.0 {
@@ -344,7 +319,6 @@ impl LowerBodyController for AnkleBalance {
     }
 
     fn reset(&mut self, _input: &ControlInput<'_>) -> Result<(), ControlError> {
-        self.com_offset = 0.0;
         Ok(())
     }
 
@@ -356,7 +330,7 @@ impl LowerBodyController for AnkleBalance {
         let state = input.state;
         let loads = self.loads(&state.contact_forces);
         let torques = self
-            .ankle_torques(&state.q, &state.v, &loads, input.period)
+            .ankle_torques(&state.q, &state.v, &loads)
             .map_err(|e| ControlError::NonFinite {
                 what: "state".into(),
                 detail: e.to_string(),
@@ -516,39 +490,6 @@ mod tests {
             let expected = spec.default_pose()[pitch] + pitch_gain * 0.02;
             assert!((out.q[pitch] - expected).abs() < 1e-9, "{}", out.q[pitch]);
         }
-    }
-
-    #[test]
-    fn the_com_offset_estimate_settles_while_standing_still_and_reset_forgets_it() {
-        let spec = h1();
-        let weight = spec.model().total_mass() * 9.81;
-        let state = standing(&spec, [weight / 2.0; 2]);
-        let still = ReferenceSample::zeros(spec.model().dof(), spec.keypoints().len());
-        let input = ControlInput {
-            time: 0.0,
-            period: 0.02,
-            state: &state,
-            reference: &still,
-            preview: &still,
-        };
-        let mut balance = AnkleBalance::new(&spec).unwrap();
-        let ankle = dof(&spec, "left_ankle_joint");
-        let torque = |balance: &mut AnkleBalance| {
-            let mut out = JointTargets::new(spec.default_pose());
-            balance.update(&input, &mut out).unwrap();
-            out.feedforward[ankle]
-        };
-        let first = torque(&mut balance);
-        let mut last = first;
-        for _ in 0..1500 {
-            last = torque(&mut balance);
-        }
-        // The CoP the ankles hold drifts to the middle of their range: the torque changes, then
-        // settles (30 s at 50 Hz, a 3 s time constant).
-        assert!((last - first).abs() > 0.1, "{first} → {last}");
-        assert!((torque(&mut balance) - last).abs() < 1e-3);
-        balance.reset(&input).unwrap();
-        assert_eq!(torque(&mut balance), first);
     }
 
     #[test]
