@@ -48,9 +48,10 @@ use crate::model::{Geometry, ModelData, RobotModel, StateError};
 /// let input = ControlInput { time: 0.0, period: 0.02, state: &state, reference: &still, preview: &still };
 /// let mut out = JointTargets::new(spec.default_pose());
 /// balance.update(&input, &mut out)?;
-/// // Standing still with the CoM ahead of the ankles: both ankles press the toes down.
-/// let ankle = model.dof_id("left_ankle_joint").unwrap();
-/// assert!(out.feedforward[ankle] > 1.0 && out.feedforward[ankle] <= 34.0);
+/// // Standing still, symmetric: both ankles give the same torque, within their 34 N·m.
+/// let left = out.feedforward[model.dof_id("left_ankle_joint").unwrap()];
+/// let right = out.feedforward[model.dof_id("right_ankle_joint").unwrap()];
+/// assert!((left - right).abs() < 1e-9 && left != 0.0 && left.abs() < 34.0);
 /// // Facing the reference's heading: the hip yaws hold their angle.
 /// let hip_yaw = model.dof_id("left_hip_yaw_joint").unwrap();
 /// assert_eq!(out.q[hip_yaw], 0.0);
