@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite, from a fresh clone: installs the reference tools the tests need into a
 # virtual environment under target/, checks that the committed golden fixtures are what those tools
-# produce, then runs formatting, lints and every Rust test of the workspace.
+# produce, then runs formatting, lints, the API docs and every Rust test of the workspace.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -44,6 +44,9 @@ cargo fmt --all -- --check
 
 echo "==> cargo clippy (-D warnings)"
 cargo clippy --workspace --all-targets "${mujoco_feature[@]}" --quiet -- -D warnings
+
+echo "==> cargo doc (-D warnings: every intra-doc link resolves)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps "${mujoco_feature[@]}" --quiet
 
 echo "==> cargo test"
 cargo test --workspace "${mujoco_feature[@]}" --quiet --no-fail-fast

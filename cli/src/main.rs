@@ -1,4 +1,7 @@
 //! `signbot`: the command-line front end of the SDK.
+// The argument doc comments are clap's --help text, written for a terminal: `<embodiment>` there
+// is a placeholder, not an HTML tag.
+#![allow(rustdoc::invalid_html_tags)]
 
 use std::io::IsTerminal as _;
 use std::path::PathBuf;

@@ -2,7 +2,7 @@
 //!
 //! The [MuJoCo](https://mujoco.org) 3.17 physics backend of signbot: [`MujocoBackend`] (name
 //! `mujoco`) builds a [`MujocoWorld`] from a [`WorldSpec`], implementing the SDK's
-//! [`PhysicsBackend`] and [`World`](signbot::sim::World) traits through the `mujoco-rs` crate.
+//! [`PhysicsBackend`] and [`World`] traits through the `mujoco-rs` crate.
 //!
 //! The robot is an **MJCF generated from the SDK's robot model** ([`mjcf_from_spec`] returns it,
 //! so it can be written to a file and loaded in MuJoCo's own tools): one MuJoCo body per model

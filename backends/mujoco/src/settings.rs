@@ -103,7 +103,7 @@ impl Armature {
 /// | `self_collision` | bool | false | collide the robot's links with each other (never parent/child) |
 /// | `mesh_collisions` | `"skip"` / `"error"` | `"skip"` | mesh collision geometry ([`MeshPolicy`]) |
 /// | `armature` | number ≥ 0, or `{joint: number}` | none | rotor inertia on the DoF joints ([`Armature`]) |
-/// | `memory_mib` | integer ≥ 1 | 16 | MuJoCo's arena (contacts, constraints) per world [MiB] |
+/// | `memory_mib` | integer ≥ 1 | 16 | MuJoCo's arena (contacts, constraints) per world \[MiB\] |
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// PD mode.
@@ -118,7 +118,7 @@ pub struct Settings {
     pub meshes: MeshPolicy,
     /// Armature of the DoF joints.
     pub armature: Armature,
-    /// Arena size [MiB].
+    /// Arena size \[MiB\].
     pub memory_mib: usize,
 }
 

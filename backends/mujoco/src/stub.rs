@@ -63,12 +63,12 @@ impl MujocoWorld {
         match self.never {}
     }
 
-    /// The moving bodies' total mass as MuJoCo holds it [kg].
+    /// The moving bodies' total mass as MuJoCo holds it \[kg\].
     pub fn mujoco_total_mass(&self) -> f64 {
         match self.never {}
     }
 
-    /// The moving bodies' centre of mass as MuJoCo computes it, world frame [m].
+    /// The moving bodies' centre of mass as MuJoCo computes it, world frame \[m\].
     pub fn mujoco_center_of_mass(&self) -> nalgebra::Vector3<f64> {
         match self.never {}
     }

@@ -308,13 +308,13 @@ impl MujocoWorld {
     }
 
     /// The moving bodies' total mass as MuJoCo holds it (`body_subtreemass` of the root body for
-    /// a floating base, of its children for a fixed one, whose root is part of the world) [kg].
+    /// a floating base, of its children for a fixed one, whose root is part of the world) \[kg\].
     pub fn mujoco_total_mass(&self) -> f64 {
         self.mujoco_subtrees().map(|(m, _)| m).sum()
     }
 
     /// The moving bodies' centre of mass as MuJoCo computes it (`subtree_com`, weighted as in
-    /// [`Self::mujoco_total_mass`]), world frame [m], at the current state.
+    /// [`Self::mujoco_total_mass`]), world frame \[m\], at the current state.
     pub fn mujoco_center_of_mass(&self) -> Vector3<f64> {
         let (mut mass, mut moment) = (0.0, Vector3::zeros());
         for (m, c) in self.mujoco_subtrees() {

@@ -2,7 +2,7 @@
 //!
 //! The [rapier](https://rapier.rs) physics backend of signbot: [`RapierBackend`] (name
 //! `rapier`) builds a [`RapierWorld`] from a [`WorldSpec`], implementing the SDK's
-//! [`PhysicsBackend`] and [`World`](signbot::sim::World) traits.
+//! [`PhysicsBackend`] and [`World`] traits.
 //!
 //! The robot is a rapier **reduced-coordinate multibody** (`MultibodyJointSet`): one rigid body
 //! per body of the SDK's [`RobotModel`](signbot::model::RobotModel) (fixed links merged), its

@@ -313,7 +313,7 @@ impl RapierWorld {
         &self.skipped_meshes
     }
 
-    /// Total mass of the moving bodies as rapier holds it [kg] (a fixed root is not counted,
+    /// Total mass of the moving bodies as rapier holds it \[kg\] (a fixed root is not counted,
     /// as in [`RobotModel::total_mass`]).
     pub fn rapier_total_mass(&self) -> f64 {
         self.moving_bodies()
@@ -321,7 +321,7 @@ impl RapierWorld {
             .sum()
     }
 
-    /// Centre of mass of the moving bodies as rapier holds it, world frame [m].
+    /// Centre of mass of the moving bodies as rapier holds it, world frame \[m\].
     pub fn rapier_center_of_mass(&self) -> Vector3<f64> {
         let mut moment = Vector3::zeros();
         let mut mass = 0.0;
@@ -334,7 +334,7 @@ impl RapierWorld {
         moment / mass
     }
 
-    /// Mass [kg], centre of mass (world) and rotational inertia about it (world axes) of model
+    /// Mass \[kg\], centre of mass (world) and rotational inertia about it (world axes) of model
     /// body `body` as rapier holds them (summed over its parts when it is split).
     pub fn rapier_body_inertia(&self, body: usize) -> Option<(f64, Vector3<f64>, Matrix3<f64>)> {
         let mut total = Inertia::zero();

@@ -60,7 +60,8 @@ pub struct DictionaryEntry {
     pub line: usize,
 }
 
-/// Text → motion from a folder of word clips. See the [module docs](self).
+/// Text → motion from a folder of word clips. The folder and index format are described at the
+/// top of `cerebral/src/generate/dictionary.rs`.
 ///
 /// # Example
 /// ```no_run

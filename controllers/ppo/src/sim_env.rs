@@ -62,9 +62,9 @@ pub struct SimEnvConfig {
     /// Episode settings (rewards, termination, pushes, randomization); the start pose is the
     /// reference's and the trajectory is not recorded.
     pub episode: EpisodeConfig,
-    /// Longest episode [s] (SignBot: 2500 steps = 50 s, or the motion's end).
+    /// Longest episode \[s\] (SignBot: 2500 steps = 50 s, or the motion's end).
     pub max_episode_seconds: f64,
-    /// Shortest remaining motion an episode may start with [s].
+    /// Shortest remaining motion an episode may start with \[s\].
     pub min_episode_seconds: f64,
     /// The lower body's actions.
     pub action: ActionConfig,

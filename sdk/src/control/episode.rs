@@ -27,11 +27,11 @@ use super::ReferenceSample;
 /// When an episode ends early.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Termination {
-    /// The base (root link origin) below this height [m] ends the episode (a fall).
+    /// The base (root link origin) below this height \[m\] ends the episode (a fall).
     pub min_base_height: Option<f64>,
-    /// The base tilted more than this from upright [rad] ends the episode.
+    /// The base tilted more than this from upright \[rad\] ends the episode.
     pub max_tilt: Option<f64>,
-    /// ‖q_S − q̂_S‖₂ over the tracked DoFs above this [rad] ends the episode (SignBot:
+    /// ‖q_S − q̂_S‖₂ over the tracked DoFs above this \[rad\] ends the episode (SignBot:
     /// ln(10)/0.7 ≈ 3.289, the dof-tracking reward below 0.1).
     pub max_dof_error: Option<f64>,
 }
@@ -85,18 +85,18 @@ pub enum StartPose {
 /// How to run an episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeConfig {
-    /// Control rate [Hz]; `None`: the embodiment's. The world's physics rate must be a whole
+    /// Control rate \[Hz\]; `None`: the embodiment's. The world's physics rate must be a whole
     /// multiple of it.
     pub control_hz: Option<f64>,
-    /// Physics rate [Hz] the world was built with; `None`: the embodiment's (build the world
+    /// Physics rate \[Hz\] the world was built with; `None`: the embodiment's (build the world
     /// with `WorldSpec::with_dt(1 / rate)` when you change it, e.g. 1000 Hz control needs
     /// physics at 1000 Hz or a multiple).
     pub physics_hz: Option<f64>,
-    /// Reference time at the start τ0 [s].
+    /// Reference time at the start τ0 \[s\].
     pub start_time: f64,
-    /// Episode length [s]; `None`: the rest of the reference (T − τ0).
+    /// Episode length \[s\]; `None`: the rest of the reference (T − τ0).
     pub duration: Option<f64>,
-    /// How far ahead the preview sample is [s] (SignBot 0.1).
+    /// How far ahead the preview sample is \[s\] (SignBot 0.1).
     pub preview: f64,
     /// Where the robot starts.
     pub start: StartPose,
@@ -153,17 +153,17 @@ pub enum EndReason {
     Completed,
     /// The base dropped below the height limit.
     Fell {
-        /// Base height [m].
+        /// Base height \[m\].
         height: f64,
     },
     /// The base tilted over the limit.
     Tilted {
-        /// Tilt from upright [rad].
+        /// Tilt from upright \[rad\].
         tilt: f64,
     },
     /// The tracked joints strayed too far from the reference.
     DofErrorExceeded {
-        /// ‖q_S − q̂_S‖₂ [rad].
+        /// ‖q_S − q̂_S‖₂ \[rad\].
         error: f64,
     },
     /// The state held a NaN or infinity.
@@ -226,13 +226,13 @@ impl Difficulty {
 /// robot lived through (each averaged over its components), cumulative reward and survival.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
-    /// Mean of (q_j − q̂_j)² over ticks and tracked DoFs [rad²].
+    /// Mean of (q_j − q̂_j)² over ticks and tracked DoFs \[rad²\].
     pub dof_position_mse: f64,
-    /// Mean of (ψ − ψ̂)² (wrapped to ±π) over ticks [rad²].
+    /// Mean of (ψ − ψ̂)² (wrapped to ±π) over ticks \[rad²\].
     pub yaw_mse: f64,
     /// Mean of (v_b − v̂_local)² over ticks and the 3 axes [(m/s)²].
     pub linear_velocity_mse: f64,
-    /// Mean of (φ − φ̂)² and (θ − θ̂)² over ticks and both angles [rad²].
+    /// Mean of (φ − φ̂)² and (θ − θ̂)² over ticks and both angles \[rad²\].
     pub roll_pitch_mse: f64,
     /// Σ of the per-tick rewards (SignBot's weights, ×dt, clipped at −0.5).
     pub cumulative_reward: f64,
@@ -240,9 +240,9 @@ pub struct EpisodeMetrics {
     pub reward_terms: std::collections::BTreeMap<String, f64>,
     /// Whether the episode ran to its end.
     pub survived: bool,
-    /// Simulated time survived [s].
+    /// Simulated time survived \[s\].
     pub survival_time: f64,
-    /// Largest joint-target step between ticks over the tracker's DoFs [rad] (smoothness).
+    /// Largest joint-target step between ticks over the tracker's DoFs \[rad\] (smoothness).
     pub max_target_step: f64,
 }
 
@@ -261,11 +261,11 @@ pub struct EpisodeReport {
     pub text: Option<String>,
     /// Its difficulty bucket, when the text is known.
     pub difficulty: Option<Difficulty>,
-    /// Physics and control rates [Hz].
+    /// Physics and control rates \[Hz\].
     pub physics_hz: f64,
-    /// Control rate [Hz].
+    /// Control rate \[Hz\].
     pub control_hz: f64,
-    /// Requested length [s].
+    /// Requested length \[s\].
     pub duration: f64,
     /// Control ticks run.
     pub ticks: usize,
@@ -284,7 +284,7 @@ pub struct Trajectory {
     pub dof_names: Vec<String>,
     /// Keypoint names.
     pub keypoint_names: Vec<String>,
-    /// Episode time of each tick [s].
+    /// Episode time of each tick \[s\].
     pub time: Vec<f64>,
     /// Joint positions after the tick's physics steps.
     pub q: Vec<f64>,
@@ -292,13 +292,13 @@ pub struct Trajectory {
     pub q_reference: Vec<f64>,
     /// The PD targets sent.
     pub targets: Vec<f64>,
-    /// Base position [m].
+    /// Base position \[m\].
     pub base_position: Vec<f64>,
     /// Base orientation, quaternion **xyzw**.
     pub base_orientation_xyzw: Vec<f64>,
-    /// The robot's keypoints in the world (`ticks × keypoints × 3`) [m].
+    /// The robot's keypoints in the world (`ticks × keypoints × 3`) \[m\].
     pub keypoints: Vec<f64>,
-    /// The reference keypoints in the world [m].
+    /// The reference keypoints in the world \[m\].
     pub reference_keypoints: Vec<f64>,
     /// The reward of each tick.
     pub reward: Vec<f64>,
@@ -537,7 +537,7 @@ impl EpisodeStepper {
         Ok(duration)
     }
 
-    /// The control period [s].
+    /// The control period \[s\].
     pub fn period(&self) -> f64 {
         self.period
     }
@@ -549,7 +549,7 @@ impl EpisodeStepper {
         (&self.current, &self.preview)
     }
 
-    /// Episode time of the upcoming tick [s].
+    /// Episode time of the upcoming tick \[s\].
     pub fn time(&self) -> f64 {
         self.tick as f64 * self.period
     }

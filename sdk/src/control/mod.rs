@@ -2,8 +2,8 @@
 //!
 //! Each control tick the [`UpperTracker`] turns the retargeted reference into PD targets for the
 //! torso, arms, wrists and hands, and the [`LowerBodyController`] keeps the robot standing (legs)
-//! or the base in place (wheels). [`DecoupledController`] runs both; [`runner`] steps a world at
-//! physics rate under them and scores the episode.
+//! or the base in place (wheels). [`DecoupledController`] runs both; [`episode::EpisodeRunner`]
+//! steps a world at physics rate under them and scores the episode.
 //!
 //! Both traits are small and object-safe; beside each sits a trivial implementation
 //! ([`PdStand`] for the lower body, [`tracker::ReferenceTracker`] for the upper body).
@@ -34,9 +34,9 @@ use crate::sim::RobotState;
 /// What a controller sees at one control tick.
 #[derive(Debug, Clone, Copy)]
 pub struct ControlInput<'a> {
-    /// Episode time [s] (simulated).
+    /// Episode time \[s\] (simulated).
     pub time: f64,
-    /// Control period [s] (1 / control rate).
+    /// Control period \[s\] (1 / control rate).
     pub period: f64,
     /// The robot's state after the last physics step.
     pub state: &'a RobotState,

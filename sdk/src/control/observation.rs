@@ -36,7 +36,7 @@ pub enum ProprioTerm {
         /// Uniform noise half-width (after scaling).
         noise: f64,
     },
-    /// Base roll and pitch [rad] (2).
+    /// Base roll and pitch \[rad\] (2).
     RollPitch {
         /// Uniform noise half-width.
         noise: f64,

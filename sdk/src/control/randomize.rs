@@ -17,9 +17,9 @@ pub type Range = [f64; 2];
 pub struct AddedMass {
     /// The link (SignBot: `torso_link`).
     pub link: String,
-    /// Added mass [kg] (may be negative: the link is then made lighter by scaling it).
+    /// Added mass \[kg\] (may be negative: the link is then made lighter by scaling it).
     pub mass: Range,
-    /// Each axis of the offset is drawn from ±this [m].
+    /// Each axis of the offset is drawn from ±this \[m\].
     pub com_offset: f64,
 }
 
@@ -96,7 +96,7 @@ impl Randomization {
 /// ±`max_speed` per axis (SignBot: every 8 s, ±0.3 m/s).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pushes {
-    /// Time between pushes [s].
+    /// Time between pushes \[s\].
     pub interval: f64,
     /// Largest horizontal speed per axis [m/s].
     pub max_speed: f64,

@@ -9,15 +9,15 @@ use crate::motion::RobotReference;
 /// The reference at one instant.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReferenceSample {
-    /// Reference time τ [s].
+    /// Reference time τ \[s\].
     pub time: f64,
     /// Joint positions q̂ (canonical order) [rad or m].
     pub q: Vec<f64>,
     /// Joint velocities q̂̇ [rad/s or m/s].
     pub qd: Vec<f64>,
-    /// Keypoint positions in the world, `keypoints × 3` [m].
+    /// Keypoint positions in the world, `keypoints × 3` \[m\].
     pub keypoints: Vec<f64>,
-    /// Root position in the world [m].
+    /// Root position in the world \[m\].
     pub root_position: [f64; 3],
     /// Root orientation, quaternion **xyzw**.
     pub root_orientation_xyzw: [f64; 4],
@@ -47,12 +47,12 @@ impl ReferenceSample {
         quat_xyzw(&self.root_orientation_xyzw)
     }
 
-    /// Root roll, pitch, yaw [rad] (ZYX).
+    /// Root roll, pitch, yaw \[rad\] (ZYX).
     pub fn root_roll_pitch_yaw(&self) -> [f64; 3] {
         roll_pitch_yaw(&self.root_orientation_xyzw)
     }
 
-    /// Keypoint `k`'s world position [m].
+    /// Keypoint `k`'s world position \[m\].
     pub fn keypoint(&self, k: usize) -> Vector3<f64> {
         Vector3::new(
             self.keypoints[3 * k],
@@ -62,7 +62,7 @@ impl ReferenceSample {
     }
 }
 
-/// Roll, pitch, yaw [rad] of a quaternion **xyzw** with the standard ZYX formulas (rl.md).
+/// Roll, pitch, yaw \[rad\] of a quaternion **xyzw** with the standard ZYX formulas (rl.md).
 pub fn roll_pitch_yaw(q_xyzw: &[f64; 4]) -> [f64; 3] {
     let [x, y, z, w] = *q_xyzw;
     let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
@@ -173,7 +173,7 @@ impl ReferenceSampler {
         &self.reference
     }
 
-    /// The motion length T = (N − 1) / fps [s].
+    /// The motion length T = (N − 1) / fps \[s\].
     pub fn duration(&self) -> f64 {
         (self.reference.frames() - 1) as f64 / self.reference.fps
     }
@@ -183,7 +183,7 @@ impl ReferenceSampler {
         ReferenceSample::zeros(self.reference.dof(), self.reference.keypoint_names.len())
     }
 
-    /// Samples the reference at `t` [s] into `out` (sized by [`empty_sample`](Self::empty_sample)).
+    /// Samples the reference at `t` \[s\] into `out` (sized by [`empty_sample`](Self::empty_sample)).
     pub fn sample(&self, t: f64, out: &mut ReferenceSample) {
         let r = &self.reference;
         let n = r.frames();

@@ -186,9 +186,9 @@ pub enum Side {
 /// Physics and control rates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlRates {
-    /// Physics rate [Hz].
+    /// Physics rate \[Hz\].
     pub physics_hz: f64,
-    /// Control (policy) rate [Hz]; `physics_hz / control_hz` is a whole number.
+    /// Control (policy) rate \[Hz\]; `physics_hz / control_hz` is a whole number.
     pub control_hz: f64,
 }
 
@@ -198,7 +198,7 @@ impl ControlRates {
         (self.physics_hz / self.control_hz).round() as usize
     }
 
-    /// The physics time step [s].
+    /// The physics time step \[s\].
     pub fn physics_dt(&self) -> f64 {
         1.0 / self.physics_hz
     }
@@ -222,7 +222,7 @@ pub struct Keypoint {
     pub name: String,
     /// The link index in the model.
     pub link: usize,
-    /// Offset of the point in the link frame [m].
+    /// Offset of the point in the link frame \[m\].
     pub offset: Vector3<f64>,
 }
 
@@ -274,7 +274,7 @@ pub struct HandRetargetConfig {
     pub scaling: f64,
     /// Low-pass factor α of y_k = y_{k−1} + α (x_k − y_{k−1}), in \[0, 1\].
     pub low_pass_alpha: f64,
-    /// Huber (smooth-L1) parameter β [m].
+    /// Huber (smooth-L1) parameter β \[m\].
     pub huber_delta: f64,
     /// Regularisation weight towards the previous solution.
     pub normal_delta: f64,
@@ -364,7 +364,7 @@ impl EmbodimentSpec {
         &self.model
     }
 
-    /// Height of the root link above the ground at reset [m] (0 for a fixed base).
+    /// Height of the root link above the ground at reset \[m\] (0 for a fixed base).
     pub fn spawn_height(&self) -> f64 {
         self.spawn_height
     }

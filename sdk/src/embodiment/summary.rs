@@ -31,14 +31,14 @@ pub struct EmbodimentSummary {
     pub lower_body: LowerBodyKind,
     /// DoFs per group (groups the robot has, in manifest order).
     pub groups: Vec<GroupCount>,
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub total_mass: f64,
-    /// Height of the collision geometry at the default pose, lowest to highest point [m].
+    /// Height of the collision geometry at the default pose, lowest to highest point \[m\].
     pub standing_height: f64,
-    /// Height of the root link above the lowest collision point at the default pose [m]: where
+    /// Height of the root link above the lowest collision point at the default pose \[m\]: where
     /// the root is when the robot stands on the ground (compare with the spawn height).
     pub root_height: f64,
-    /// Centre of mass at the default pose [m]: for a floating base in a frame on the ground below
+    /// Centre of mass at the default pose \[m\]: for a floating base in a frame on the ground below
     /// the root link (z = height above the ground); for a fixed base in the root link frame.
     pub com: Vector3<f64>,
     /// Keypoint frames.

@@ -10,9 +10,9 @@ pub const POSE_VALUES: usize = super::smplx::JOINT_COUNT * 3;
 pub struct SmplxClip {
     /// Frames per second (> 0).
     pub fps: f64,
-    /// `frames × 165` axis-angle values [rad], row-major by frame.
+    /// `frames × 165` axis-angle values \[rad\], row-major by frame.
     pub poses: Vec<f64>,
-    /// `frames × 3` root translation [m], row-major by frame.
+    /// `frames × 3` root translation \[m\], row-major by frame.
     pub trans: Vec<f64>,
     /// Shape parameters (usually 10).
     pub betas: Vec<f64>,
@@ -68,7 +68,7 @@ impl SmplxClip {
         self.trans.len() / 3
     }
 
-    /// Duration [s].
+    /// Duration \[s\].
     pub fn duration(&self) -> f64 {
         self.frames() as f64 / self.fps
     }

@@ -33,9 +33,9 @@ pub struct RobotReference {
     pub qd: Vec<f64>,
     /// Keypoint names, in the embodiment's keypoint order.
     pub keypoint_names: Vec<String>,
-    /// `frames × keypoints × 3` keypoint positions in the world frame [m].
+    /// `frames × keypoints × 3` keypoint positions in the world frame \[m\].
     pub keypoints: Vec<f64>,
-    /// `frames × 3` root position in the world [m] (z is the root height).
+    /// `frames × 3` root position in the world \[m\] (z is the root height).
     pub root_position: Vec<f64>,
     /// `frames × 4` root orientation, quaternion **xyzw**.
     pub root_orientation_xyzw: Vec<f64>,

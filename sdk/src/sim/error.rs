@@ -22,7 +22,7 @@ pub enum SimError {
     /// The simulation blew up (non-finite state or a solver failure). The world must be reset.
     #[error("simulation diverged at t = {time:.4} s: {detail}")]
     Diverged {
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         time: f64,
         /// What was seen.
         detail: String,

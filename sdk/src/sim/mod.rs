@@ -68,7 +68,7 @@ pub use support::{
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C)]
 pub struct Pose {
-    /// Position [m].
+    /// Position \[m\].
     pub position: [f64; 3],
     /// Orientation, quaternion x, y, z, w.
     pub orientation_xyzw: [f64; 4],

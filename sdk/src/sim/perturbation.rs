@@ -10,7 +10,7 @@ pub struct DynamicsParams {
     pub gravity: [f64; 3],
     /// Multipliers (s_p, s_d) of kp and kd per DoF: motor strength × PD-gain scale.
     pub gain_scale: Vec<[f64; 2]>,
-    /// Mass added to a link [kg] with its centre of mass offset [m] (link name, mass, offset).
+    /// Mass added to a link \[kg\] with its centre of mass offset \[m\] (link name, mass, offset).
     pub added_mass: Vec<(String, f64, [f64; 3])>,
     /// Mass (and inertia) multipliers of links (link name, scale).
     pub link_mass_scale: Vec<(String, f64)>,

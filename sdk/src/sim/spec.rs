@@ -45,7 +45,7 @@ pub struct WorldSpec {
     pub urdf: String,
     /// Whether the root link floats (true) or is bolted to the world (false).
     pub floating_base: bool,
-    /// Physics time step [s].
+    /// Physics time step \[s\].
     pub dt: f64,
     /// Gravity [m/s²] in the world frame.
     pub gravity: [f64; 3],

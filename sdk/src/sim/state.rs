@@ -67,7 +67,7 @@ impl Imu {
 /// The robot's state in a world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotState {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
     /// Configuration (nq; floating base `[x y z qx qy qz qw, joints]`, quaternion xyzw).
     pub q: Vec<f64>,
@@ -75,7 +75,7 @@ pub struct RobotState {
     pub v: Vec<f64>,
     /// Torques applied in the last step, per DoF [N·m or N].
     pub tau: Vec<f64>,
-    /// Base position in the world [m].
+    /// Base position in the world \[m\].
     pub base_position: [f64; 3],
     /// Base orientation in the world, quaternion **xyzw**.
     pub base_orientation_xyzw: [f64; 4],
@@ -85,7 +85,7 @@ pub struct RobotState {
     pub base_angular_velocity: [f64; 3],
     /// The IMU at the base.
     pub imu: Imu,
-    /// Net contact force on each of the spec's contact links, world frame [N].
+    /// Net contact force on each of the spec's contact links, world frame \[N\].
     pub contact_forces: Vec<[f64; 3]>,
 }
 

@@ -15,7 +15,7 @@ pub fn repository_embodiment(dir: &str, manifest: &str) -> EmbodimentSpec {
     EmbodimentSpec::from_manifest_file(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
-/// A box of mass `m` [kg] and side lengths `size` [m] (one link; its collision is the box).
+/// A box of mass `m` \[kg\] and side lengths `size` \[m\] (one link; its collision is the box).
 pub fn box_urdf(m: f64, size: [f64; 3]) -> String {
     let [x, y, z] = size;
     let i = |a: f64, b: f64| m * (a * a + b * b) / 12.0;
