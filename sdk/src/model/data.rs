@@ -97,7 +97,7 @@ impl ModelData {
     }
 
     /// Spatial velocity of body `body` in its own frame, after RNEA, ABA or
-    /// \[`crate::kinematics::forward_kinematics_velocity`\].
+    /// [`crate::kinematics::forward_kinematics_with_velocity`].
     pub fn body_velocity(&self, body: usize) -> &Motion {
         &self.velocity[body]
     }

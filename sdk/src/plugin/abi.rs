@@ -11,6 +11,9 @@
 //! through the release function beside it; memory the host passes in stays the host's.
 //!
 //! This file is the source of the C header `include/signbot_plugin.h` (cbindgen).
+// These doc comments are also the C header's (cbindgen copies them): units stay written as
+// `[m]`, which rustdoc would read as links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 use std::ffi::c_void;
 
@@ -172,7 +175,7 @@ pub struct SbWorldDims {
 #[repr(C)]
 #[derive(Debug)]
 pub struct SbStateBuffers {
-    /// Simulated time \[s\].
+    /// Simulated time [s].
     pub time: f64,
     /// nq values.
     pub q: *mut f64,
@@ -180,7 +183,7 @@ pub struct SbStateBuffers {
     pub v: *mut f64,
     /// dof values.
     pub tau: *mut f64,
-    /// Base position \[m\].
+    /// Base position [m].
     pub base_position: [f64; 3],
     /// Base orientation, quaternion xyzw.
     pub base_orientation_xyzw: [f64; 4],
@@ -194,7 +197,7 @@ pub struct SbStateBuffers {
     pub imu_linear_acceleration: [f64; 3],
     /// Gravity direction in the base frame.
     pub imu_projected_gravity: [f64; 3],
-    /// 3 × contacts values: net contact force per contact link, world frame \[N\].
+    /// 3 × contacts values: net contact force per contact link, world frame [N].
     pub contact_forces: *mut f64,
 }
 
@@ -202,7 +205,7 @@ pub struct SbStateBuffers {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SbPose {
-    /// Position \[m\].
+    /// Position [m].
     pub position: [f64; 3],
     /// Orientation, quaternion xyzw.
     pub orientation_xyzw: [f64; 4],
