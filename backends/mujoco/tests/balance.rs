@@ -14,11 +14,7 @@ use signbot::sim::{Command, World, WorldSpec};
 use signbot_backend_mujoco::MujocoWorld;
 
 fn h1() -> EmbodimentSpec {
-    EmbodimentSpec::from_manifest_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../embodiments/h1/h1.toml"
-    ))
-    .unwrap()
+    common::repository_embodiment("h1", "h1.toml")
 }
 
 /// What happened to the robot in one run.

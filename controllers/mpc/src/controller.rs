@@ -821,11 +821,7 @@ mod tests {
     use signbot::control::ReferenceSample;
 
     fn w1() -> EmbodimentSpec {
-        EmbodimentSpec::from_manifest_file(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../embodiments/w1/w1.toml"
-        ))
-        .unwrap()
+        signbot::sim::testing::repository_embodiment("w1", "w1.toml")
     }
 
     fn standing(e: &EmbodimentSpec) -> RobotState {

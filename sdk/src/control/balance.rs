@@ -3,6 +3,7 @@
 
 use nalgebra::Vector3;
 
+use super::reference::wrap_angle;
 use super::{roll_pitch_yaw, ControlError, ControlInput, JointTargets, LowerBodyController};
 use crate::embodiment::{EmbodimentSpec, JointGroup};
 use crate::model::{Geometry, ModelData, RobotModel, StateError};
@@ -227,8 +228,8 @@ impl AnkleBalance {
         let com_velocity =
             crate::kinematics::center_of_mass_jacobian(&self.model, &mut self.data, q)?
                 * nalgebra::DVector::from_column_slice(v);
+        // The CoM Jacobian has placed every body: the link poses below read those placements.
         let com = self.data.com;
-        crate::kinematics::forward_kinematics(&self.model, &mut self.data, q)?;
         let pose = |link| crate::kinematics::link_pose(&self.model, &self.data, link);
         // The feet's forward direction on the ground.
         let mut forward = Vector3::zeros();
@@ -248,11 +249,11 @@ impl AnkleBalance {
         // The soles' heel-to-toe span ahead of the ankles, less a margin at each end.
         let (mut heel, mut toe, mut ground) = (0.0, 0.0, 0.0);
         for s in &self.soles {
-            let p = pose(s.link);
-            let center = (p.transform_point(&s.center) - ankle).dot(&forward);
-            heel += center - s.half_length;
-            toe += center + s.half_length;
-            ground += p.transform_point(&s.center).z;
+            let center = pose(s.link).transform_point(&s.center);
+            let ahead = (center - ankle).dot(&forward);
+            heel += ahead - s.half_length;
+            toe += ahead + s.half_length;
+            ground += center.z;
         }
         let n = self.soles.len() as f64;
         let g = self.model.gravity().norm();
@@ -359,11 +360,11 @@ impl LowerBodyController for AnkleBalance {
         let [_, pitch, yaw] = roll_pitch_yaw(&state.base_orientation_xyzw);
         let [_, reference_pitch, reference_yaw] =
             roll_pitch_yaw(&input.reference.root_orientation_xyzw);
-        let wrap = |a: f64| {
-            (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-        };
         for (hips, error) in [
-            (&self.hip_yaws, self.yaw_gain * wrap(yaw - reference_yaw)),
+            (
+                &self.hip_yaws,
+                self.yaw_gain * wrap_angle(yaw - reference_yaw),
+            ),
             (
                 &self.hip_pitches,
                 self.pitch_gain * (pitch - reference_pitch),
@@ -384,11 +385,7 @@ mod tests {
     use crate::sim::RobotState;
 
     fn h1() -> EmbodimentSpec {
-        EmbodimentSpec::from_manifest_file(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../embodiments/h1/h1.toml"
-        ))
-        .unwrap()
+        crate::sim::testing::repository_embodiment("h1", "h1.toml")
     }
 
     /// H1 at its default configuration, still, with these vertical loads on its feet [N].
@@ -495,11 +492,7 @@ mod tests {
 
     #[test]
     fn a_robot_without_ankles_is_refused_with_its_name() {
-        let spec = EmbodimentSpec::from_manifest_file(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../embodiments/linker_hand/linker_hand.toml"
-        ))
-        .unwrap();
+        let spec = crate::sim::testing::repository_embodiment("linker_hand", "linker_hand.toml");
         let err = AnkleBalance::new(&spec).unwrap_err().to_string();
         assert!(err.contains(spec.name()), "{err}");
     }

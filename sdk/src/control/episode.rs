@@ -13,7 +13,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use super::randomize::{Pushes, Randomization, Randomizer};
-use super::reference::{quat_xyzw, roll_pitch_yaw};
+use super::reference::{quat_xyzw, roll_pitch_yaw, wrap_angle};
 use super::reward::{key_body_targets, RewardInput, RewardState, RewardTerm, RewardWeights};
 use super::{ControlError, ControlInput, DecoupledController, ReferenceSampler};
 use crate::embodiment::{EmbodimentSpec, LowerBodyKind};
@@ -311,10 +311,6 @@ pub struct Episode {
     pub report: EpisodeReport,
     /// The trajectory, if recorded.
     pub trajectory: Option<Trajectory>,
-}
-
-fn wrap_angle(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
 }
 
 /// What one control tick ended with.

@@ -309,11 +309,7 @@ mod tests {
     use rand::SeedableRng;
 
     fn h1() -> EmbodimentSpec {
-        EmbodimentSpec::from_manifest_file(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../embodiments/h1/h1.toml"
-        ))
-        .unwrap()
+        crate::sim::testing::repository_embodiment("h1", "h1.toml")
     }
 
     #[test]

@@ -71,6 +71,11 @@ pub fn roll_pitch_yaw(q_xyzw: &[f64; 4]) -> [f64; 3] {
     [roll, pitch, yaw]
 }
 
+/// An angle difference wrapped into [−π, π) \[rad\] (yaw errors).
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+}
+
 pub(crate) fn quat_xyzw(q: &[f64; 4]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(Quaternion::new(q[3], q[0], q[1], q[2]))
 }
