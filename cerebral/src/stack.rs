@@ -29,7 +29,7 @@ use crate::responder::{
 use crate::synth::{SynthOptions, Synthesizer};
 use crate::translate::LexiconTranslator;
 use signbot::cerebral::{Cerebral, CerebralError, FixedResponder, Generator, Responder};
-use signbot::embodiment::Side;
+use signbot::side::Side;
 
 fn invalid(detail: impl Into<String>) -> CerebralError {
     CerebralError::InvalidInput {

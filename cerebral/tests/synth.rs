@@ -2,7 +2,7 @@
 //! targets, clips are well formed and the hand goes where the notation says.
 
 use nalgebra::Vector3;
-use signbot::embodiment::Side;
+use signbot::side::Side;
 use signbot_cerebral::lexicon::{Lexicon, SignKind};
 use signbot_cerebral::synth::{SynthOptions, Synthesizer};
 

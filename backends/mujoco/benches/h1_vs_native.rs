@@ -26,9 +26,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use scenario::{median, run, Scenario};
-use signbot::embodiment::EmbodimentSpec;
-use signbot::sim::World;
 use signbot_backend_mujoco::{availability, mjcf_from_spec, MujocoWorld};
+use signbot_core::embodiment::EmbodimentSpec;
+use signbot_core::sim::World;
 
 const MANIFEST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../embodiments/h1/h1.toml");
 const NATIVE_SOURCE: &str = concat!(

@@ -38,7 +38,7 @@
 //! state at the start of each step through `<motor>` actuators. Raw torques
 //! (`Command::Torque`) are applied as they are (clipped) in both modes.
 //!
-//! [`CommandBuffer::torques`]: signbot::sim::CommandBuffer::torques
+//! [`CommandBuffer::torques`]: signbot_core::sim::CommandBuffer::torques
 //!
 //! # Errors and divergence
 //! MuJoCo's log handler is replaced once per process (through mujoco-rs) so that MuJoCo writes
@@ -50,7 +50,7 @@
 //!
 //! # Example
 //! ```
-//! use signbot::sim::{Command, PhysicsBackend, SimError, WorldSpec};
+//! use signbot_core::sim::{Command, PhysicsBackend, SimError, WorldSpec};
 //! use signbot_backend_mujoco::{mjcf_from_spec, MujocoBackend};
 //!
 //! let urdf = r#"<robot name="pendulum"><link name="base"/>
@@ -85,7 +85,7 @@ mod world;
 #[path = "stub.rs"]
 mod world;
 
-use signbot::sim::{DynamicsParams, PhysicsBackend, SimError, World, WorldSpec};
+use signbot_core::sim::{DynamicsParams, PhysicsBackend, SimError, World, WorldSpec};
 
 pub use settings::{Armature, Integrator, MeshPolicy, PdMode, Settings};
 pub use world::MujocoWorld;
@@ -139,9 +139,9 @@ impl PhysicsBackend for MujocoBackend {
 pub fn mjcf_from_spec(spec: &WorldSpec) -> Result<String, SimError> {
     let settings = Settings::from_options(&spec.options)?;
     let (robot, env) = robot::Robot::from_spec(spec)?;
-    let q = signbot::sim::normalized_configuration("initial q", &spec.initial_q, &robot.model)
+    let q = signbot_core::sim::normalized_configuration("initial q", &spec.initial_q, &robot.model)
         .map_err(|e| invalid_initial(&e))?;
-    signbot::sim::check_input("initial v", &spec.initial_v, robot.model.nv())
+    signbot_core::sim::check_input("initial v", &spec.initial_v, robot.model.nv())
         .map_err(|e| invalid_initial(&e))?;
     let params = DynamicsParams::nominal(robot.model.dof(), env.friction, env.gravity);
     let props = robot.mass_props(&robot.body_inertias(&params)?)?;

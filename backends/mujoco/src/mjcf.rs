@@ -19,9 +19,9 @@
 use std::fmt::Write as _;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use signbot::model::{BodyMotion, Geometry, JointKind};
-use signbot::sim::SimError;
-use signbot::spatial::Se3;
+use signbot_core::model::{BodyMotion, Geometry, JointKind};
+use signbot_core::sim::SimError;
+use signbot_core::spatial::Se3;
 
 use crate::robot::{Env, MassProps, Robot};
 use crate::settings::{MeshPolicy, PdMode, Settings};
@@ -138,7 +138,7 @@ impl Writer<'_> {
         // Joint.
         match body.motion {
             BodyMotion::Root(base) => {
-                if base == signbot::model::BaseJoint::Floating {
+                if base == signbot_core::model::BaseJoint::Floating {
                     let free = free_joint_name(self.robot);
                     self.line(d, &format!("<freejoint name=\"{}\"/>", esc(&free)));
                     self.free_joint = Some(free);

@@ -2,9 +2,9 @@
 //! every body (nominal, or changed by `set_dynamics`) in MuJoCo's terms.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use signbot::model::RobotModel;
-use signbot::sim::{principal_axes, Actuator, DynamicsParams, SimError, WorldSpec};
-use signbot::spatial::{Inertia, Se3};
+use signbot_core::model::RobotModel;
+use signbot_core::sim::{principal_axes, Actuator, DynamicsParams, SimError, WorldSpec};
+use signbot_core::spatial::{Inertia, Se3};
 
 fn invalid(detail: impl Into<String>) -> SimError {
     SimError::InvalidSpec {
@@ -64,7 +64,7 @@ impl Robot {
             });
         }
         let friction = spec.ground_friction();
-        let signbot::sim::ResolvedSpec {
+        let signbot_core::sim::ResolvedSpec {
             model,
             contact_links,
             contact_slot,

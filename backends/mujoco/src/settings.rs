@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use serde_json::Value;
-use signbot::sim::{backend_options, SimError};
+use signbot_core::sim::{backend_options, SimError};
 
 /// How PD commands are applied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,7 +14,7 @@ pub enum PdMode {
     /// implicitly (backward Euler); the torque limit clips the end-of-step torque. Stable for
     /// stiff gains on light links (SignBot's Kp 10000 / Kd 0 fingers at 5 ms). The default.
     Implicit,
-    /// The SDK's explicit law ([`signbot::sim::CommandBuffer::torques`]) evaluated from the state
+    /// The SDK's explicit law ([`signbot_core::sim::CommandBuffer::torques`]) evaluated from the state
     /// at the start of each step and applied through `<motor>` actuators. Unstable for stiff
     /// gains on light links.
     Explicit,

@@ -4,8 +4,8 @@
 use std::convert::Infallible;
 use std::fmt;
 
-use signbot::model::RobotModel;
-use signbot::sim::{
+use signbot_core::model::RobotModel;
+use signbot_core::sim::{
     Command, DynamicsParams, Pose, RobotState, SimError, World, WorldDims, WorldSpec,
 };
 

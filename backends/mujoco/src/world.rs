@@ -9,8 +9,8 @@ use std::sync::OnceLock;
 use mujoco_rs::mujoco_c;
 use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel, MjtLogLevel, MjtObjBase};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use signbot::model::RobotModel;
-use signbot::sim::{
+use signbot_core::model::RobotModel;
+use signbot_core::sim::{
     check_input, check_link_poses, normalized_configuration, Command, CommandBuffer,
     DynamicsParams, Imu, Pose, RobotState, SimError, World, WorldDims, WorldSpec,
 };

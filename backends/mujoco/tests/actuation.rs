@@ -5,10 +5,10 @@
 mod common;
 
 use common::*;
-use signbot::sim::{
+use signbot_backend_mujoco::MujocoBackend;
+use signbot_core::sim::{
     reference::ReferenceBackend, Command, DynamicsParams, PhysicsBackend, World, WorldSpec,
 };
-use signbot_backend_mujoco::MujocoBackend;
 
 /// A 1 kg pendulum 0.5 m long, PD gains `kp`, `kd`, torque limit `limit`, step `dt`.
 fn pendulum(kp: f64, kd: f64, limit: f64, dt: f64, pd: &str) -> WorldSpec {

@@ -5,13 +5,13 @@
 
 mod common;
 
-use signbot::control::{
+use signbot_backend_mujoco::MujocoWorld;
+use signbot_control::{
     roll_pitch_yaw, AnkleBalance, ControlInput, JointTargets, LowerBodyController, PdStand,
     ReferenceSample,
 };
-use signbot::embodiment::EmbodimentSpec;
-use signbot::sim::{Command, World, WorldSpec};
-use signbot_backend_mujoco::MujocoWorld;
+use signbot_core::embodiment::EmbodimentSpec;
+use signbot_core::sim::{Command, World, WorldSpec};
 
 fn h1() -> EmbodimentSpec {
     common::repository_embodiment("h1", "h1.toml")

@@ -5,13 +5,13 @@ mod common;
 
 use common::*;
 use nalgebra::{UnitQuaternion, Vector3};
-use signbot::kinematics::{forward_kinematics, link_pose};
-use signbot::model::{BaseJoint, RobotModel};
-use signbot::sim::{
+use signbot_backend_mujoco::{MujocoBackend, MujocoWorld};
+use signbot_core::kinematics::{forward_kinematics, link_pose};
+use signbot_core::model::{BaseJoint, RobotModel};
+use signbot_core::sim::{
     reference::ReferenceBackend, Command, DynamicsParams, Ground, PhysicsBackend, Pose, SimError,
     World, WorldSpec,
 };
-use signbot_backend_mujoco::{MujocoBackend, MujocoWorld};
 
 fn on_ground(urdf: &str, z: f64, friction: f64) -> WorldSpec {
     let mut spec = WorldSpec::from_urdf(urdf, true).unwrap().with_dt(0.002);

@@ -7,13 +7,13 @@ mod common;
 use std::time::Instant;
 
 use common::*;
-use signbot::dynamics::gravity_torques;
-use signbot::kinematics::center_of_mass;
-use signbot::sim::{Command, DynamicsParams, Pose, RobotState, World, WorldSpec};
 use signbot_backend_mujoco::MujocoWorld;
+use signbot_core::dynamics::gravity_torques;
+use signbot_core::kinematics::center_of_mass;
+use signbot_core::sim::{Command, DynamicsParams, Pose, RobotState, World, WorldSpec};
 
-fn h1_manifest() -> signbot::embodiment::EmbodimentSpec {
-    signbot::embodiment::EmbodimentSpec::from_manifest_file(concat!(
+fn h1_manifest() -> signbot_core::embodiment::EmbodimentSpec {
+    signbot_core::embodiment::EmbodimentSpec::from_manifest_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../embodiments/h1/h1.toml"
     ))

@@ -3,9 +3,9 @@
 mod common;
 
 use common::*;
-use signbot::model::JointKind;
-use signbot::sim::{Ground, PhysicsBackend, SimError, WorldSpec};
 use signbot_backend_mujoco::{mjcf_from_spec, MujocoBackend};
+use signbot_core::model::JointKind;
+use signbot_core::sim::{Ground, PhysicsBackend, SimError, WorldSpec};
 
 fn count(xml: &str, needle: &str) -> usize {
     xml.matches(needle).count()
@@ -94,8 +94,11 @@ fn mimic_joints_are_equality_couplings() {
     );
     let urdf = std::fs::read_to_string(path).unwrap();
     let spec = WorldSpec::from_urdf(&urdf, false).unwrap();
-    let model =
-        signbot::model::RobotModel::from_urdf_str(&urdf, signbot::model::BaseJoint::Fixed).unwrap();
+    let model = signbot_core::model::RobotModel::from_urdf_str(
+        &urdf,
+        signbot_core::model::BaseJoint::Fixed,
+    )
+    .unwrap();
     assert!(model.has_mimic());
     let xml = mjcf_from_spec(&spec).unwrap();
     let mimics = model.joints().iter().filter(|j| j.mimic.is_some()).count();

@@ -9,9 +9,9 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use signbot::embodiment::{EmbodimentSpec, JointGroup};
-use signbot::sim::{Command, World, WorldSpec};
 use signbot_backend_rapier::RapierWorld;
+use signbot_core::embodiment::{EmbodimentSpec, JointGroup};
+use signbot_core::sim::{Command, World, WorldSpec};
 
 const MANIFEST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../embodiments/h1/h1.toml");
 

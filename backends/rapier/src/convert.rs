@@ -5,7 +5,7 @@
 #![allow(clippy::unnecessary_cast)]
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use signbot::spatial::Se3;
+use signbot_core::spatial::Se3;
 
 use crate::rapier::math::{Pose, Real, Rotation, Vector};
 

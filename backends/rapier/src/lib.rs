@@ -5,7 +5,7 @@
 //! [`PhysicsBackend`] and [`World`] traits.
 //!
 //! The robot is a rapier **reduced-coordinate multibody** (`MultibodyJointSet`): one rigid body
-//! per body of the SDK's [`RobotModel`](signbot::model::RobotModel) (fixed links merged), its
+//! per body of the SDK's [`RobotModel`](signbot_core::model::RobotModel) (fixed links merged), its
 //! mass properties set from the model (colliders are massless), one revolute or prismatic
 //! multibody joint per DoF with its position limits, the root free (floating base) or fixed.
 //! Collision primitives become colliders (meshes are skipped: see
@@ -37,7 +37,7 @@
 //!
 //! # Example
 //! ```
-//! use signbot::sim::{Command, PhysicsBackend, WorldSpec};
+//! use signbot_core::sim::{Command, PhysicsBackend, WorldSpec};
 //! use signbot_backend_rapier::RapierBackend;
 //!
 //! let urdf = r#"<robot name="pendulum"><link name="base"/>
@@ -53,7 +53,7 @@
 //!     world.step()?;
 //! }
 //! assert!(world.state().q[0] < 0.1, "the pendulum swings back");
-//! # Ok::<(), signbot::sim::SimError>(())
+//! # Ok::<(), signbot_core::sim::SimError>(())
 //! ```
 
 #[cfg(not(any(feature = "f32", feature = "f64")))]
@@ -69,7 +69,7 @@ mod robot;
 mod settings;
 mod world;
 
-use signbot::sim::{PhysicsBackend, SimError, World, WorldSpec};
+use signbot_core::sim::{PhysicsBackend, SimError, World, WorldSpec};
 
 pub use settings::{MeshPolicy, PdMode, Settings};
 pub use world::RapierWorld;

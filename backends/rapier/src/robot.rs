@@ -7,9 +7,9 @@
 //! a fixed impulse joint, and the bodies moving below it join a separate multibody rooted there.
 
 use nalgebra::{Matrix3, Vector3};
-use signbot::model::{BodyMotion, JointKind, RobotModel};
-use signbot::sim::{principal_axes, DynamicsParams, SimError};
-use signbot::spatial::{Inertia, Se3};
+use signbot_core::model::{BodyMotion, JointKind, RobotModel};
+use signbot_core::sim::{principal_axes, DynamicsParams, SimError};
+use signbot_core::spatial::{Inertia, Se3};
 
 /// Principal moments below this [kg·m²] are raised to it: rapier reads a zero principal moment as
 /// an *infinite* one (it stores inverses), which would lock a point mass's rotation.

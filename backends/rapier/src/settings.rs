@@ -1,7 +1,7 @@
 //! Backend settings read from `WorldSpec::options`.
 
 use serde_json::Value;
-use signbot::sim::{backend_options, SimError};
+use signbot_core::sim::{backend_options, SimError};
 
 /// How PD commands are applied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -10,7 +10,7 @@ pub enum PdMode {
     /// on the DoF while the law is below the torque limit, a force-limited joint motor when it
     /// saturates. Unconditionally stable; the default.
     Implicit,
-    /// The SDK's explicit law ([`signbot::sim::CommandBuffer::torques`]) evaluated at the start
+    /// The SDK's explicit law ([`signbot_core::sim::CommandBuffer::torques`]) evaluated at the start
     /// of each step and applied as a joint torque. Unstable for stiff gains on light links.
     Explicit,
 }

@@ -4,13 +4,13 @@ use std::fmt;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use signbot::kinematics::forward_kinematics_with_velocity;
-use signbot::model::{Geometry, RobotModel};
-use signbot::sim::{
+use signbot_core::kinematics::forward_kinematics_with_velocity;
+use signbot_core::model::{Geometry, RobotModel};
+use signbot_core::sim::{
     check_input, check_link_poses, normalized_configuration, Actuator, Command, CommandBuffer,
     DynamicsParams, Imu, Pose, RobotState, SimError, World, WorldDims, WorldSpec,
 };
-use signbot::spatial::{Inertia, Se3};
+use signbot_core::spatial::{Inertia, Se3};
 
 use crate::convert::{f64_of, pose, real, rot, se3, vec, vec_f64};
 use crate::rapier::dynamics::FixedJointBuilder;
@@ -228,7 +228,7 @@ impl RapierWorld {
             Some(g) => g.restitution,
             None => 0.0,
         };
-        let signbot::sim::ResolvedSpec {
+        let signbot_core::sim::ResolvedSpec {
             model,
             contact_links,
             contact_slot,

@@ -6,10 +6,10 @@ mod common;
 
 use common::*;
 use serde_json::json;
-use signbot::sim::{
+use signbot_backend_rapier::RapierBackend;
+use signbot_core::sim::{
     reference::ReferenceBackend, Command, DynamicsParams, PhysicsBackend, World, WorldSpec,
 };
-use signbot_backend_rapier::RapierBackend;
 
 /// A 1 kg bob `l` m from a hinge about y, no gravity: a rotor of inertia `l² + 1e-4`.
 fn rotor(l: f64, kp: f64, kd: f64, limit: f64, dt: f64) -> WorldSpec {

@@ -5,10 +5,12 @@ mod common;
 
 use common::*;
 use nalgebra::{UnitQuaternion, Vector3};
-use signbot::kinematics::{forward_kinematics, link_pose};
-use signbot::model::{BaseJoint, RobotModel};
-use signbot::sim::{reference::ReferenceBackend, Command, PhysicsBackend, Pose, World, WorldSpec};
 use signbot_backend_rapier::RapierBackend;
+use signbot_core::kinematics::{forward_kinematics, link_pose};
+use signbot_core::model::{BaseJoint, RobotModel};
+use signbot_core::sim::{
+    reference::ReferenceBackend, Command, PhysicsBackend, Pose, World, WorldSpec,
+};
 
 /// A configuration inside the joint limits, varied per DoF.
 fn varied_q(model: &RobotModel) -> Vec<f64> {

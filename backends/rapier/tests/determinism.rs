@@ -3,8 +3,10 @@
 mod common;
 
 use common::*;
-use signbot::sim::{Command, DynamicsParams, Ground, PhysicsBackend, RobotState, World, WorldSpec};
 use signbot_backend_rapier::RapierBackend;
+use signbot_core::sim::{
+    Command, DynamicsParams, Ground, PhysicsBackend, RobotState, World, WorldSpec,
+};
 
 /// A small walker: a box torso on two 2-joint legs with spherical feet, on the ground.
 fn walker() -> WorldSpec {

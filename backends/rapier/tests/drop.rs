@@ -4,8 +4,8 @@
 mod common;
 
 use common::*;
-use signbot::sim::{Ground, PhysicsBackend, World, WorldSpec};
 use signbot_backend_rapier::RapierBackend;
+use signbot_core::sim::{Ground, PhysicsBackend, World, WorldSpec};
 
 const G: f64 = 9.81;
 
@@ -16,14 +16,14 @@ fn dropped(urdf: &str, z0: f64, restitution: f64) -> Box<dyn World> {
         restitution,
     });
     spec.initial_q[2] = z0;
-    spec.contact_links =
-        vec![
-            signbot::model::RobotModel::from_urdf_str(urdf, signbot::model::BaseJoint::Floating)
-                .unwrap()
-                .links()[0]
-                .name
-                .clone(),
-        ];
+    spec.contact_links = vec![signbot_core::model::RobotModel::from_urdf_str(
+        urdf,
+        signbot_core::model::BaseJoint::Floating,
+    )
+    .unwrap()
+    .links()[0]
+        .name
+        .clone()];
     RapierBackend.create_world(&spec).unwrap()
 }
 

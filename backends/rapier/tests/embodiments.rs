@@ -5,9 +5,9 @@ mod common;
 
 use common::*;
 use serde_json::json;
-use signbot::kinematics::center_of_mass;
-use signbot::sim::{Command, PhysicsBackend, World, WorldSpec};
 use signbot_backend_rapier::{RapierBackend, RapierWorld};
+use signbot_core::kinematics::center_of_mass;
+use signbot_core::sim::{Command, PhysicsBackend, World, WorldSpec};
 
 #[test]
 #[cfg_attr(
@@ -54,7 +54,7 @@ fn w1_stands_on_its_wheels() {
 }
 
 /// Joint targets of a fist: fingers curled, thumb folded over.
-fn fist(e: &signbot::embodiment::EmbodimentSpec) -> Vec<f64> {
+fn fist(e: &signbot_core::embodiment::EmbodimentSpec) -> Vec<f64> {
     e.model()
         .dof_names()
         .map(|n| match n {
@@ -82,7 +82,7 @@ fn the_linker_hand_closes_a_fist_under_stiff_pd() {
     let palm = e.model().link_id("base_link").unwrap();
     let distance = |w: &RapierWorld| {
         let mut p = vec![
-            signbot::sim::Pose {
+            signbot_core::sim::Pose {
                 position: [0.0; 3],
                 orientation_xyzw: [0.0, 0.0, 0.0, 1.0]
             };

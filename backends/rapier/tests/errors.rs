@@ -4,8 +4,10 @@ mod common;
 
 use common::*;
 use serde_json::json;
-use signbot::sim::{Command, DynamicsParams, Ground, PhysicsBackend, Pose, SimError, WorldSpec};
 use signbot_backend_rapier::{RapierBackend, RapierWorld};
+use signbot_core::sim::{
+    Command, DynamicsParams, Ground, PhysicsBackend, Pose, SimError, WorldSpec,
+};
 
 fn pendulum() -> WorldSpec {
     WorldSpec::from_urdf(&pendulum_urdf(0.5), false).unwrap()

@@ -3,12 +3,12 @@
 mod common;
 
 use common::*;
-use signbot::dynamics::gravity_torques;
-use signbot::embodiment::{EmbodimentSpec, JointGroup};
-use signbot::kinematics::center_of_mass;
-use signbot::model::{BaseJoint, RobotModel};
-use signbot::sim::{Command, World, WorldSpec};
 use signbot_backend_rapier::RapierWorld;
+use signbot_core::dynamics::gravity_torques;
+use signbot_core::embodiment::{EmbodimentSpec, JointGroup};
+use signbot_core::kinematics::center_of_mass;
+use signbot_core::model::{BaseJoint, RobotModel};
+use signbot_core::sim::{Command, World, WorldSpec};
 
 fn h1() -> EmbodimentSpec {
     repository_embodiment("h1", "h1.toml")
@@ -215,7 +215,7 @@ fn h1_mass_and_centre_of_mass_in_rapier_are_the_models() {
 /// The world rotation of body `b` from the world's link poses.
 fn world_rotation(world: &RapierWorld, model: &RobotModel, b: usize) -> nalgebra::Matrix3<f64> {
     let mut poses = vec![
-        signbot::sim::Pose {
+        signbot_core::sim::Pose {
             position: [0.0; 3],
             orientation_xyzw: [0.0, 0.0, 0.0, 1.0]
         };
@@ -257,7 +257,7 @@ fn h1_with_its_hands_split_off_keeps_its_mass_and_stands() {
         })
         .unwrap();
     let mut poses = vec![
-        signbot::sim::Pose {
+        signbot_core::sim::Pose {
             position: [0.0; 3],
             orientation_xyzw: [0.0, 0.0, 0.0, 1.0]
         };
@@ -268,9 +268,10 @@ fn h1_with_its_hands_split_off_keeps_its_mass_and_stands() {
         world.step().unwrap();
         if i % 20 == 19 {
             world.link_poses(&mut poses).unwrap();
-            signbot::kinematics::forward_kinematics(model, &mut data, &world.state().q).unwrap();
+            signbot_core::kinematics::forward_kinematics(model, &mut data, &world.state().q)
+                .unwrap();
             for (l, p) in poses.iter().enumerate() {
-                let expected = signbot::kinematics::link_pose(model, &data, l).translation;
+                let expected = signbot_core::kinematics::link_pose(model, &data, l).translation;
                 worst = worst.max((nalgebra::Vector3::from(p.position) - expected).norm());
             }
         }

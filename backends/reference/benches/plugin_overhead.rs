@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use signbot::plugin::Plugin;
-use signbot::sim::{reference::ReferenceBackend, Command, PhysicsBackend, World, WorldSpec};
+use signbot_core::sim::{reference::ReferenceBackend, Command, PhysicsBackend, World, WorldSpec};
+use signbot_plugin::Plugin;
 
 /// A plugin library, built in this bench's profile (cargo does not build a cdylib for a bench).
 fn library(package: &str) -> PathBuf {

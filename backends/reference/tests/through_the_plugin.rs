@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
-use signbot::plugin::{Plugin, PluginKind};
-use signbot::sim::reference::ReferenceBackend;
-use signbot::sim::{Command, PhysicsBackend, SimError, WorldSpec};
+use signbot_core::sim::reference::ReferenceBackend;
+use signbot_core::sim::{Command, PhysicsBackend, SimError, WorldSpec};
+use signbot_plugin::{Plugin, PluginKind};
 
 const ARM: &str = r#"<robot name="arm">
   <link name="base"><inertial><mass value="3"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
@@ -89,14 +89,14 @@ fn dynamic_and_static_worlds_agree_bit_for_bit() {
     let links = worlds[0].dims().links;
     let mut poses = [
         vec![
-            signbot::sim::Pose {
+            signbot_core::sim::Pose {
                 position: [0.0; 3],
                 orientation_xyzw: [0.0; 4]
             };
             links
         ],
         vec![
-            signbot::sim::Pose {
+            signbot_core::sim::Pose {
                 position: [0.0; 3],
                 orientation_xyzw: [0.0; 4]
             };

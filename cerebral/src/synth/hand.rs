@@ -2,9 +2,9 @@
 //! kinematics for contact handshapes, and the hand points of the notation in the wrist frame.
 
 use nalgebra::{Matrix3, Vector3};
-use signbot::embodiment::Side;
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::POSE_VALUES;
+use signbot::side::Side;
 
 use super::math::{exp, log, mirror_rotvec, set_joint};
 use crate::lexicon::{HandPoint, Handshape, Thumb};

@@ -11,8 +11,8 @@
 //! [`HumanSkeleton::forward_into`].
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
-use signbot::embodiment::Side;
 use signbot::motion::skeleton::HumanSkeleton;
+use signbot::side::Side;
 use signbot::spatial::Se3;
 
 use super::math::{exp, log, set_joint};

@@ -43,9 +43,9 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use nalgebra::{Matrix3, Vector3};
-use signbot::embodiment::Side;
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::{SmplxClip, POSE_VALUES};
+use signbot::side::Side;
 use signbot::spatial::Se3;
 
 pub use hand::HandPose;

@@ -1,8 +1,8 @@
 //! Body sites of the notation resolved on a skeleton.
 
 use nalgebra::Vector3;
-use signbot::embodiment::Side;
 use signbot::motion::skeleton::HumanSkeleton;
+use signbot::side::Side;
 
 use crate::lexicon::{Direction, Offset, Site};
 

@@ -241,7 +241,7 @@ fn seam_points(
     clip: &SmplxClip,
     skeleton: &HumanSkeleton,
 ) -> Result<Vec<Vec<Vector3<f64>>>, Error> {
-    use signbot::embodiment::Side;
+    use signbot::side::Side;
     let n = clip.frames();
     let mut joints = vec![signbot::spatial::Se3::identity(); 55];
     let mut raw = Vec::with_capacity(n);

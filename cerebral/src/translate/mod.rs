@@ -41,9 +41,9 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 use signbot::cerebral::{CerebralError, Translator};
-use signbot::embodiment::Side;
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::SmplxClip;
+use signbot::side::Side;
 use signbot::spatial::Se3;
 
 use crate::error::Error;

@@ -3,12 +3,13 @@
 use std::f64::consts::PI;
 use std::sync::{Arc, Mutex};
 
-use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Matrix2, Vector2, Vector3};
 use signbot::control::{
     roll_pitch_yaw, ControlError, ControlInput, JointTargets, LowerBodyController,
 };
 use signbot::embodiment::{EmbodimentSpec, JointGroup};
 use signbot::model::{ModelData, RobotModel};
+use signbot::rotation::{quat_from_xyzw, wrap_angle};
 use signbot::sim::RobotState;
 
 use crate::config::MpcConfig;
@@ -176,15 +177,6 @@ struct Measured {
     q: [f64; 2],
 }
 
-fn wrap(a: f64) -> f64 {
-    let r = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if r < -PI {
-        r + 2.0 * PI
-    } else {
-        r
-    }
-}
-
 impl WheeledMpc {
     /// A controller for `embodiment`'s wheels, with `config`. Fails if the embodiment has no
     /// usable differential drive or a setting is out of range.
@@ -350,7 +342,7 @@ impl WheeledMpc {
         finite("wheel angles", &[qj[l], qj[r]])?;
         finite("wheel speeds", &[vj[l], vj[r]])?;
         let o = &state.base_orientation_xyzw;
-        let rot = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(o[3], o[0], o[1], o[2]));
+        let rot = quat_from_xyzw(o);
         let p = Vector3::from(state.base_position) + rot * self.drive.axle_midpoint;
         Ok(Measured {
             x: p.x,
@@ -552,7 +544,7 @@ impl WheeledMpc {
     /// Builds this tick's QP input: the stages' references and the nominal rollout.
     fn build(&mut self, input: &ControlInput<'_>, m: &Measured, goal: &BaseGoal) -> [f64; 3] {
         let yaw = match self.yaw {
-            Some(prev) => prev + wrap(m.yaw_wrapped - prev),
+            Some(prev) => prev + wrap_angle(m.yaw_wrapped - prev),
             None => m.yaw_wrapped,
         };
         self.yaw = Some(yaw);
@@ -568,7 +560,7 @@ impl WheeledMpc {
         let bearing = self.approach_bearing;
         self.mode = match self.mode {
             Mode::Hold if dist > self.cfg.approach_radius => Mode::Approach {
-                reverse: wrap(bearing - yaw).abs() > PI / 2.0,
+                reverse: wrap_angle(bearing - yaw).abs() > PI / 2.0,
             },
             // Arrived, or as close as driving along the (frozen) bearing gets: the rest of the
             // error is sideways, within `approach_radius`, and is left to Hold.
@@ -582,7 +574,7 @@ impl WheeledMpc {
             }
             Mode::Approach { reverse } => {
                 // Flip direction only when the goal is clearly on the other side.
-                let off = wrap(bearing + if reverse { PI } else { 0.0 } - yaw).abs();
+                let off = wrap_angle(bearing + if reverse { PI } else { 0.0 } - yaw).abs();
                 Mode::Approach {
                     reverse: if off > 2.0 * PI / 3.0 {
                         !reverse
@@ -596,13 +588,13 @@ impl WheeledMpc {
         // Heading reference, unwrapped continuously.
         let (goal_yaw, goal_rate) = self.goal_heading(goal, input, m);
         let anchor = self.heading_anchor.unwrap_or(yaw);
-        let mut hold_yaw = anchor + wrap(goal_yaw - anchor);
+        let mut hold_yaw = anchor + wrap_angle(goal_yaw - anchor);
         if (hold_yaw - yaw).abs() > PI + 0.5 {
-            hold_yaw = yaw + wrap(goal_yaw - yaw);
+            hold_yaw = yaw + wrap_angle(goal_yaw - yaw);
         }
         self.heading_anchor = Some(hold_yaw);
         let approach_yaw =
-            |reverse: bool| yaw + wrap(bearing + if reverse { PI } else { 0.0 } - yaw);
+            |reverse: bool| yaw + wrap_angle(bearing + if reverse { PI } else { 0.0 } - yaw);
         // Reference speeds (from the reference's root motion only).
         let r = input.reference;
         let ref_v = if goal.position == PositionGoal::Reference {
@@ -821,7 +813,7 @@ mod tests {
     use signbot::control::ReferenceSample;
 
     fn w1() -> EmbodimentSpec {
-        signbot::sim::testing::repository_embodiment("w1", "w1.toml")
+        signbot_testing::repository_embodiment("w1", "w1.toml")
     }
 
     fn standing(e: &EmbodimentSpec) -> RobotState {
@@ -1092,7 +1084,7 @@ mod tests {
     fn heading_goals_unwrap_continuously() {
         let mut rig = Rig::new(|_| {});
         // The robot faces 179°; a goal of −179° is 2° to its left, not 358° to its right.
-        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, 179f64.to_radians());
+        let q = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 179f64.to_radians());
         rig.state.base_orientation_xyzw = [q.i, q.j, q.k, q.w];
         rig.reset();
         rig.mpc.handle().face_heading((-179f64).to_radians());

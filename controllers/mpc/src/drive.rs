@@ -235,7 +235,7 @@ mod tests {
     use super::*;
 
     fn w1() -> EmbodimentSpec {
-        signbot::sim::testing::repository_embodiment("w1", "w1.toml")
+        signbot_testing::repository_embodiment("w1", "w1.toml")
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! the embodiment loads wherever the binary runs. See this crate's README for the sources of
 //! every figure and the assumptions made.
 
-use signbot::embodiment::{EmbodimentSpec, ManifestEmbodiment, ManifestError};
+use signbot_core::embodiment::{EmbodimentSpec, ManifestEmbodiment, ManifestError};
 
 /// The embodiment's name.
 pub const NAME: &str = "h1";

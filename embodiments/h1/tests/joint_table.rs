@@ -8,9 +8,9 @@
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
 
 use nalgebra::{Matrix3, Vector3};
-use signbot::kinematics;
-use signbot::model::{BaseJoint, Geometry, JointKind, RobotModel};
-use signbot::spatial::Se3;
+use signbot_core::kinematics;
+use signbot_core::model::{BaseJoint, Geometry, JointKind, RobotModel};
+use signbot_core::spatial::Se3;
 
 const URDF: &str = include_str!("../h1.urdf");
 
@@ -176,7 +176,7 @@ const EXTENSION_INERTIALS: &[InertialRow] = &[
     ("R_base_link", 0.123326285498226, [-0.0113061025809223, -0.0038055663763316, 0.0873913681156815], [0.000200721355311298, 0.000118741818559205, 0.000108127471443593, 4.12865830580894e-07, 9.96838692736699e-06, -1.60977236510246e-06]),
 ];
 
-fn joint<'m>(m: &'m RobotModel, name: &str) -> &'m signbot::model::Joint {
+fn joint<'m>(m: &'m RobotModel, name: &str) -> &'m signbot_core::model::Joint {
     let id = m
         .joint_id(name)
         .unwrap_or_else(|| panic!("no joint {name}"));

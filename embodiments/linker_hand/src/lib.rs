@@ -2,7 +2,7 @@
 //! right, and the full L20 with its mimic joints, each on a fixed base. Authored URDFs and their
 //! manifests are embedded in the crate. See this crate's README for the sources and assumptions.
 
-use signbot::embodiment::{EmbodimentSpec, ManifestError};
+use signbot_core::embodiment::{EmbodimentSpec, ManifestError};
 
 /// Right L20_8 URDF.
 pub const RIGHT_URDF: &str = include_str!("../linker_hand_right.urdf");

@@ -8,9 +8,9 @@
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
 
 use nalgebra::{Matrix3, Vector3};
-use signbot::kinematics;
-use signbot::model::{BaseJoint, JointKind, RobotModel};
-use signbot::spatial::Se3;
+use signbot_core::kinematics;
+use signbot_core::model::{BaseJoint, JointKind, RobotModel};
+use signbot_core::spatial::Se3;
 
 const RIGHT: &str = include_str!("../linker_hand_right.urdf");
 const LEFT: &str = include_str!("../linker_hand_left.urdf");

@@ -5,10 +5,10 @@
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 use nalgebra::{Matrix3, Matrix4, SymmetricEigen, Vector3};
-use signbot::embodiment::{EmbodimentSpec, JointGroup};
-use signbot::kinematics;
-use signbot::model::{BaseJoint, Geometry, RobotModel};
-use signbot::spatial::Se3;
+use signbot_core::embodiment::{EmbodimentSpec, JointGroup};
+use signbot_core::kinematics;
+use signbot_core::model::{BaseJoint, Geometry, RobotModel};
+use signbot_core::spatial::Se3;
 
 const URDF: &str = include_str!("../w1.urdf");
 const MANIFEST: &str = include_str!("../w1.toml");
@@ -269,7 +269,7 @@ fn all_dofs_are_listed_in_canonical_order() {
     );
     for wheel in ["LEFT_WHEEL", "RIGHT_WHEEL"] {
         let j = &m.joints()[m.joint_id(wheel).unwrap()];
-        assert_eq!(j.kind, signbot::model::JointKind::Continuous);
+        assert_eq!(j.kind, signbot_core::model::JointKind::Continuous);
         assert!((j.axis - Vector3::y()).norm() < 1e-15, "{wheel} axis y");
     }
 }

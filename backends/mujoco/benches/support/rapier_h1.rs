@@ -9,8 +9,8 @@
 mod scenario;
 
 use scenario::{median, run, Scenario};
-use signbot::embodiment::EmbodimentSpec;
-use signbot::sim::World;
+use signbot_core::embodiment::EmbodimentSpec;
+use signbot_core::sim::World;
 use signbot_backend_rapier::RapierWorld;
 
 fn main() {

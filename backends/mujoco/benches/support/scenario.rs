@@ -3,8 +3,8 @@
 
 use std::time::Instant;
 
-use signbot::embodiment::EmbodimentSpec;
-use signbot::sim::{Command, SimError, World, WorldSpec};
+use signbot_core::embodiment::EmbodimentSpec;
+use signbot_core::sim::{Command, SimError, World, WorldSpec};
 
 /// The two ways H1 (55 DoF) is kept in a steady regime.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,9 +1,9 @@
 //! Helpers shared by the integration tests (those shared with the rapier backend's tests live in
-//! `signbot::sim::testing`).
+//! `signbot_testing`).
 #![allow(dead_code, unreachable_pub, unused_imports)]
 
-pub use signbot::sim::testing::{box_urdf, pendulum_urdf, repository_embodiment};
-use signbot::sim::WorldSpec;
+use signbot_core::sim::WorldSpec;
+pub use signbot_testing::{box_urdf, pendulum_urdf, repository_embodiment};
 
 /// Whether MuJoCo can be used. When it cannot, prints why (once per test) and returns false, so
 /// the test returns early; with `SIGNBOT_REQUIRE_MUJOCO` set (scripts/test.sh sets it) it panics

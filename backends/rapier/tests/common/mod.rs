@@ -1,9 +1,9 @@
 //! Helpers shared by the integration tests (those shared with the MuJoCo backend's tests live in
-//! `signbot::sim::testing`).
+//! `signbot_testing`).
 #![allow(dead_code, unreachable_pub, unused_imports)]
 
-pub use signbot::sim::testing::{box_urdf, pendulum_urdf, repository_embodiment};
-use signbot::sim::World;
+use signbot_core::sim::World;
+pub use signbot_testing::{box_urdf, pendulum_urdf, repository_embodiment};
 
 /// Steps `n` times, panicking with the step number on error.
 pub fn run(world: &mut dyn World, n: usize) {

@@ -1,7 +1,7 @@
 //! The w1 embodiment as a plugin library, loaded by `signbot --plugin` or found in the
 //! workspace's build directory.
 
-signbot::export_embodiments!(
+signbot_plugin::export_embodiments!(
     "w1",
     env!("CARGO_PKG_VERSION"),
     [(

@@ -1,0 +1,93 @@
+//! Reading and writing human motion and robot references.
+//!
+//! | source | reader | result |
+//! |---|---|---|
+//! | AMASS-style `.npz` (SMPL-X `poses` (T, 165), SMPL+H (T, 156), or the split keys) | [`read_amass_npz`] | [`SmplxClip`], `flat_hand_mean = true` |
+//! | SignAvatars `.pkl` (joblib/pickle, `smplx` (T, 182)), 24 fps | [`read_signavatars_pkl`] | [`SmplxClip`], `flat_hand_mean = false` |
+//! | SOKE per-frame pickle folder (fps from the caller) | [`read_soke_dir`], [`read_soke_frames`] | [`SmplxClip`], `flat_hand_mean = false` |
+//! | pose-format `.pose` v0.1 / v0.2 | [`PoseKeypoints::read`] | [`PoseKeypoints`] |
+//! | signbot JSON / binary | [`read_clip`], [`read_reference`] | [`SmplxClip`], [`RobotReference`] |
+//!
+//! [`detect`] tells which of these a file is, from its content (signbot's files by their
+//! `format` tag, the datasets by their containers).
+//!
+//! `flat_hand_mean` follows each dataset's convention (retargeting.md §1.4): AMASS is consumed
+//! with human_body_prior, which adds no mean hand (flat); SignAvatars and SOKE fit with the
+//! smplx default (hand poses are offsets from the SMPL-X mean hand). Readers never guess it
+//! otherwise, and never guess a frame rate: where a file does not hold one, it is an argument.
+//!
+//! Every reader checks what it returns — shapes, NaN/infinity (with frame and index), a
+//! positive frame rate, at least one frame — and reports problems as a [`MotionError`] naming
+//! the file and the array or key. No input makes a reader panic. Writers check the value first
+//! and write atomically (a temporary file in the target's folder, then a rename), so a failed
+//! or refused write leaves no half-written file behind.
+//!
+//! Every reader has an in-memory twin (`*_from_bytes`) taking the bytes and a path used only to
+//! name the source in errors.
+//!
+//! [`SmplxClip`]: signbot_core::motion::SmplxClip
+//! [`RobotReference`]: signbot_core::motion::RobotReference
+
+mod array;
+mod bytes;
+mod datasets;
+mod detect;
+mod error;
+mod json;
+mod native;
+mod npy;
+mod pickle;
+mod pose;
+mod zip;
+
+use std::fs;
+use std::path::Path;
+
+pub use datasets::{
+    amass_npz_from_bytes, read_amass_npz, read_signavatars_pkl, read_soke_dir, read_soke_frames,
+    signavatars_from_bytes, soke_from_frame_bytes, SIGNAVATARS_FPS,
+};
+pub use detect::{detect, detect_from_bytes, MotionFileKind};
+pub use error::MotionError;
+pub use native::{
+    clip_from_bytes, clip_to_binary, clip_to_json, read_clip, read_reference, reference_from_bytes,
+    reference_to_binary, reference_to_json, write_clip, write_reference, NativeFormat,
+    BINARY_MAGIC, CLIP_FORMAT, NATIVE_VERSION, REFERENCE_FORMAT,
+};
+pub use pose::{PoseComponent, PoseHeader, PoseKeypoints};
+
+/// Reads a whole file.
+fn read_bytes(path: &Path) -> Result<Vec<u8>, MotionError> {
+    fs::read(path).map_err(|e| MotionError::io(path, e))
+}
+
+/// A positive, finite frame rate.
+fn check_fps(file: &Path, fps: f64) -> Result<f64, MotionError> {
+    if fps.is_finite() && fps > 0.0 {
+        Ok(fps)
+    } else {
+        Err(MotionError::BadFps {
+            file: file.to_path_buf(),
+            fps,
+        })
+    }
+}
+
+/// All values finite; the error names the frame (`width` values per frame) and the index.
+fn check_finite(file: &Path, key: &str, values: &[f64], width: usize) -> Result<(), MotionError> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(MotionError::NonFinite {
+            file: file.to_path_buf(),
+            key: key.into(),
+            frame: i / width.max(1),
+            index: i % width.max(1),
+            value: values[i],
+        }),
+    }
+}
+
+/// Writes `bytes` to `path` atomically ([`signbot_core::fs::write_atomically`]).
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MotionError> {
+    signbot_core::fs::write_atomically(path, bytes).map_err(|e| MotionError::io(path, e))
+}

@@ -1,0 +1,196 @@
+//! Retargeting human sign motion to a robot: the body by the dual T-pose method with an IK
+//! refinement (paper §IV-A), the hands by the AnyTeleop vector method.
+pub mod body;
+pub mod hand;
+
+use body::{BodyRetargetError, BodyRetargetOptions, BodyRetargetReport, HandInput};
+use hand::{operator_frame_keypoints, HandRetargeter};
+use signbot_core::embodiment::EmbodimentSpec;
+use signbot_core::motion::skeleton::HumanSkeleton;
+use signbot_core::motion::{RobotReference, SmplxClip};
+
+/// A human clip retargeted with the defaults: the built-in skeleton, default body options, and
+/// the hands too when the clip's hand poses are absolute ([`SmplxClip::flat_hand_mean`]); see
+/// [`retarget_clip_full`].
+pub fn retarget_clip(
+    spec: &EmbodimentSpec,
+    clip: &SmplxClip,
+) -> Result<RobotReference, BodyRetargetError> {
+    retarget_clip_full(
+        spec,
+        &HumanSkeleton::default(),
+        clip,
+        &BodyRetargetOptions::default(),
+        clip.flat_hand_mean,
+    )
+    .map(|(reference, _report)| reference)
+}
+
+/// The whole retargeting pipeline of an embodiment: the body, then — when `hands` is true and the
+/// manifest has `[[retarget.hand]]` entries — each hand by its vector retargeter, frame by frame.
+///
+/// An embodiment with hand maps but no body map (a hand on its own, like the Linker hand) is
+/// retargeted by its hand maps alone, the rest of its joints held at the default pose.
+///
+/// Hand poses must be absolute (`flat_hand_mean = true`): the built-in skeleton has no SMPL-X
+/// mean hand to add, so a mean-relative clip is refused rather than retargeted wrongly.
+pub fn retarget_clip_full(
+    spec: &EmbodimentSpec,
+    skeleton: &HumanSkeleton,
+    clip: &SmplxClip,
+    options: &BodyRetargetOptions,
+    hands: bool,
+) -> Result<(RobotReference, BodyRetargetReport), BodyRetargetError> {
+    let want_hands = hands && !spec.hand_retarget().is_empty();
+    if !want_hands {
+        return body::retarget_clip_with_hands(spec, skeleton, clip, options, None);
+    }
+    if !clip.flat_hand_mean {
+        return Err(BodyRetargetError::InvalidOption {
+            option: "hands",
+            reason: "the clip's hand poses are relative to the SMPL-X mean hand (flat_hand_mean = \
+                     false) and the built-in skeleton carries no mean hand; retarget the body only"
+                .into(),
+        });
+    }
+    if spec.body_retarget().is_none() {
+        return retarget_hands_only(spec, skeleton, clip);
+    }
+    let fixed = spec.default_configuration();
+    let mut retargeters: Vec<HandRetargeter> = spec
+        .hand_retarget()
+        .iter()
+        .map(|c| HandRetargeter::new(spec.model(), c, &fixed))
+        .collect::<Result<_, _>>()
+        .map_err(|e| BodyRetargetError::Hands {
+            frame: 0,
+            source: Box::new(e),
+        })?;
+    let mut stage = |input: &HandInput<'_>,
+                     q: &mut [f64]|
+     -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        for hand in retargeters.iter_mut() {
+            let side = hand.side();
+            let keypoints = input.keypoints(side)?;
+            hand.retarget(&operator_frame_keypoints(&keypoints, side))?;
+            for (&d, &v) in hand.dofs().iter().zip(hand.output()) {
+                q[d] = v;
+            }
+        }
+        Ok(())
+    };
+    body::retarget_clip_with_hands(spec, skeleton, clip, options, Some(&mut stage))
+}
+
+/// The hands of an embodiment without a body map, frame by frame at the control rate: each hand
+/// map's vector retargeter on the clip's hand keypoints (in the operator frame, so the human arm
+/// does not matter); the robot keypoints by forward kinematics; the root where the model puts it.
+fn retarget_hands_only(
+    spec: &EmbodimentSpec,
+    skeleton: &HumanSkeleton,
+    clip: &SmplxClip,
+) -> Result<(RobotReference, BodyRetargetReport), BodyRetargetError> {
+    use signbot_core::motion::POSE_VALUES;
+
+    clip.validate()
+        .map_err(|source| BodyRetargetError::InvalidClip { source })?;
+    let model = spec.model();
+    let mut configuration = spec.default_configuration();
+    let mut retargeters: Vec<HandRetargeter> = spec
+        .hand_retarget()
+        .iter()
+        .map(|c| HandRetargeter::new(model, c, &configuration))
+        .collect::<Result<_, _>>()
+        .map_err(|e| BodyRetargetError::Hands {
+            frame: 0,
+            source: Box::new(e),
+        })?;
+    let (qo, dof) = (model.q_offset(), model.dof());
+    let hz = spec.rates().control_hz;
+    let last_time = (clip.frames() - 1) as f64 / clip.fps;
+    let frames = (last_time * hz + 1e-9).floor() as usize + 1;
+    let keypoint_count = spec.keypoints().len();
+    let mut q = Vec::with_capacity(frames * dof);
+    let mut keypoints = Vec::with_capacity(frames * keypoint_count * 3);
+    let mut data = model.data();
+    let mut pose = vec![0.0; POSE_VALUES];
+    for k in 0..frames {
+        let trans = body::sample_clip(clip, k as f64 / hz, &mut pose);
+        for hand in retargeters.iter_mut() {
+            let side = hand.side();
+            let human = skeleton
+                .hand_keypoints(&pose, trans, side, clip.flat_hand_mean)
+                .map_err(|e| BodyRetargetError::Hands {
+                    frame: k,
+                    source: Box::new(e),
+                })?;
+            hand.retarget(&operator_frame_keypoints(&human, side))
+                .map_err(|e| BodyRetargetError::Hands {
+                    frame: k,
+                    source: Box::new(e),
+                })?;
+            for (&d, &v) in hand.dofs().iter().zip(hand.output()) {
+                configuration[qo + d] = v;
+            }
+        }
+        q.extend_from_slice(&configuration[qo..]);
+        signbot_core::kinematics::forward_kinematics(model, &mut data, &configuration).map_err(
+            |e| BodyRetargetError::Hands {
+                frame: k,
+                source: Box::new(e),
+            },
+        )?;
+        for keypoint in spec.keypoints() {
+            keypoints.extend(keypoint.position(model, &data).iter());
+        }
+    }
+    let (root_position, root_orientation_xyzw) = if model.is_floating() {
+        let p = &configuration[0..3];
+        let r = &configuration[3..7];
+        (p.repeat(frames), r.repeat(frames))
+    } else {
+        ([0.0; 3].repeat(frames), [0.0, 0.0, 0.0, 1.0].repeat(frames))
+    };
+    let reference = assemble_reference(
+        spec,
+        hz,
+        q,
+        keypoints,
+        root_position,
+        root_orientation_xyzw,
+        clip.text.clone(),
+    );
+    let report = BodyRetargetReport {
+        frames,
+        ..BodyRetargetReport::default()
+    };
+    Ok((reference, report))
+}
+
+/// A retargeted reference from its per-frame arrays, with velocities by central differences
+/// (one-sided at the ends).
+pub(crate) fn assemble_reference(
+    spec: &EmbodimentSpec,
+    fps: f64,
+    q: Vec<f64>,
+    keypoints: Vec<f64>,
+    root_position: Vec<f64>,
+    root_orientation_xyzw: Vec<f64>,
+    text: Option<String>,
+) -> RobotReference {
+    RobotReference {
+        embodiment: spec.name().to_owned(),
+        fps,
+        dof_names: spec.model().dof_names().map(str::to_owned).collect(),
+        q,
+        qd: Vec::new(),
+        keypoint_names: spec.keypoints().iter().map(|k| k.name.clone()).collect(),
+        keypoints,
+        root_position,
+        root_orientation_xyzw,
+        root_linear_velocity: Vec::new(),
+        root_angular_velocity: Vec::new(),
+        text,
+    }
+    .with_finite_difference_velocities(signbot_core::motion::FiniteDifference::Central)
+}

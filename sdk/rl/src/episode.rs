@@ -1,0 +1,1114 @@
+//! Episodes: a world stepped at physics rate under a [`DecoupledController`] at control rate,
+//! with pushes, domain randomization, termination, the paper's rewards and tracking metrics.
+//!
+//! Per control tick (SignBot's order, rl.md §1): sample the reference at τ ("current") and
+//! τ + preview ("preview"); the controller writes PD targets; `decimation` physics steps under the
+//! SDK's PD law; pushes and gravity re-draws when due; then the post-physics state is scored
+//! against the current reference and checked for termination.
+
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+use super::randomize::{Pushes, Randomization, Randomizer};
+use super::reward::{key_body_targets, RewardInput, RewardState, RewardTerm, RewardWeights};
+use signbot_control::{ControlError, ControlInput, DecoupledController, ReferenceSampler};
+use signbot_core::embodiment::{EmbodimentSpec, LowerBodyKind};
+use signbot_core::kinematics;
+use signbot_core::model::ModelData;
+use signbot_core::rotation::{quat_from_xyzw, roll_pitch_yaw, wrap_angle};
+use signbot_core::sim::{Command, DynamicsParams, SimError, World};
+
+use signbot_control::observation::ObservationLayout;
+use signbot_control::ReferenceSample;
+
+/// When an episode ends early.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Termination {
+    /// The base (root link origin) below this height \[m\] ends the episode (a fall).
+    pub min_base_height: Option<f64>,
+    /// The base tilted more than this from upright \[rad\] ends the episode.
+    pub max_tilt: Option<f64>,
+    /// ‖q_S − q̂_S‖₂ over the tracked DoFs above this \[rad\] ends the episode (SignBot:
+    /// ln(10)/0.7 ≈ 3.289, the dof-tracking reward below 0.1).
+    pub max_dof_error: Option<f64>,
+}
+
+impl Termination {
+    /// Defaults for an embodiment: for a legged robot a fall below 60 % of the spawn height or a
+    /// tilt over 0.8 rad (≈ 46°); for a wheeled one the tilt only; none for a fixed base. No
+    /// tracking-error limit: a robot that starts at its default pose and ramps into the motion
+    /// has not failed (see [`Termination::signbot`]).
+    pub fn for_embodiment(spec: &EmbodimentSpec) -> Self {
+        match spec.lower_body() {
+            LowerBodyKind::Legged => Self {
+                min_base_height: Some(0.6 * spec.spawn_height()),
+                max_tilt: Some(0.8),
+                max_dof_error: None,
+            },
+            LowerBodyKind::Wheeled => Self {
+                min_base_height: None,
+                max_tilt: Some(0.5),
+                max_dof_error: None,
+            },
+            LowerBodyKind::FixedBase => Self {
+                min_base_height: None,
+                max_tilt: None,
+                max_dof_error: None,
+            },
+        }
+    }
+
+    /// SignBot's training and evaluation termination: the defaults plus the tracking-error limit
+    /// ln(10)/0.7 ≈ 3.289 rad (episodes start in the reference's pose there).
+    pub fn signbot(spec: &EmbodimentSpec) -> Self {
+        Self {
+            max_dof_error: Some(10f64.ln() / 0.7),
+            ..Self::for_embodiment(spec)
+        }
+    }
+}
+
+/// Where the robot starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartPose {
+    /// The embodiment's default pose at its spawn height; the tracker ramps to the reference.
+    Default,
+    /// SignBot's reference-state initialisation: joints, root orientation and velocity from the
+    /// reference at the start time, the root at the spawn height above the origin.
+    Reference,
+}
+
+/// How to run an episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeConfig {
+    /// Control rate \[Hz\]; `None`: the embodiment's. The world's physics rate must be a whole
+    /// multiple of it.
+    pub control_hz: Option<f64>,
+    /// Physics rate \[Hz\] the world was built with; `None`: the embodiment's (build the world
+    /// with `WorldSpec::with_dt(1 / rate)` when you change it, e.g. 1000 Hz control needs
+    /// physics at 1000 Hz or a multiple).
+    pub physics_hz: Option<f64>,
+    /// Reference time at the start τ0 \[s\].
+    pub start_time: f64,
+    /// Episode length \[s\]; `None`: the rest of the reference (T − τ0).
+    pub duration: Option<f64>,
+    /// How far ahead the preview sample is \[s\] (SignBot 0.1).
+    pub preview: f64,
+    /// Where the robot starts.
+    pub start: StartPose,
+    /// Early termination.
+    pub termination: Termination,
+    /// Pushes, if any.
+    pub pushes: Option<Pushes>,
+    /// Domain randomization, if any.
+    pub randomization: Option<Randomization>,
+    /// Reward weights (before the ×dt scaling).
+    pub reward_weights: RewardWeights,
+    /// Action scale: the lower body's "action" for the rewards is (q* − q0) / scale (SignBot 0.25).
+    pub action_scale: f64,
+    /// The layout whose tracked DoFs and key bodies the rewards and metrics use.
+    pub layout: ObservationLayout,
+    /// Seed of every random draw of the episode.
+    pub seed: u64,
+    /// Keep the trajectory (one entry per control tick).
+    pub record_trajectory: bool,
+}
+
+impl EpisodeConfig {
+    /// SignBot's settings for an embodiment, evaluation style: no pushes, no randomization, the
+    /// default start pose, the embodiment's rates, trajectory recorded.
+    pub fn for_embodiment(spec: &EmbodimentSpec) -> Self {
+        Self {
+            control_hz: None,
+            physics_hz: None,
+            start_time: 0.0,
+            duration: None,
+            preview: 0.1,
+            start: StartPose::Default,
+            termination: Termination::for_embodiment(spec),
+            pushes: None,
+            randomization: None,
+            reward_weights: RewardWeights::signbot(),
+            action_scale: 0.25,
+            layout: if spec.name() == "h1" && spec.model().dof() == 55 {
+                ObservationLayout::signbot_h1()
+            } else {
+                ObservationLayout::generic(spec)
+            },
+            seed: 0,
+            record_trajectory: true,
+        }
+    }
+}
+
+/// Why an episode ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum EndReason {
+    /// It ran its full length.
+    Completed,
+    /// The base dropped below the height limit.
+    Fell {
+        /// Base height \[m\].
+        height: f64,
+    },
+    /// The base tilted over the limit.
+    Tilted {
+        /// Tilt from upright \[rad\].
+        tilt: f64,
+    },
+    /// The tracked joints strayed too far from the reference.
+    DofErrorExceeded {
+        /// ‖q_S − q̂_S‖₂ \[rad\].
+        error: f64,
+    },
+    /// The state held a NaN or infinity.
+    NonFiniteState {
+        /// Where.
+        detail: String,
+    },
+    /// The controller failed (e.g. a non-finite target).
+    ControllerFailed {
+        /// The error.
+        detail: String,
+    },
+    /// The simulation diverged.
+    Diverged {
+        /// The backend's message.
+        detail: String,
+    },
+}
+
+impl EndReason {
+    /// Whether the robot made it to the end.
+    pub fn survived(&self) -> bool {
+        matches!(self, Self::Completed)
+    }
+}
+
+/// Sentence difficulty by word count (the paper's buckets).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Difficulty {
+    /// ≤ 10 words.
+    Easy,
+    /// 11–20 words.
+    Medium,
+    /// > 20 words.
+    Hard,
+}
+
+impl Difficulty {
+    /// The bucket of a sentence.
+    pub fn of_text(text: &str) -> Self {
+        match text.split_whitespace().count() {
+            0..=10 => Self::Easy,
+            11..=20 => Self::Medium,
+            _ => Self::Hard,
+        }
+    }
+
+    /// The lowercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Easy => "easy",
+            Self::Medium => "medium",
+            Self::Hard => "hard",
+        }
+    }
+}
+
+/// The paper's tracking metrics of one episode: mean squared errors over the control ticks the
+/// robot lived through (each averaged over its components), cumulative reward and survival.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeMetrics {
+    /// Mean of (q_j − q̂_j)² over ticks and tracked DoFs \[rad²\].
+    pub dof_position_mse: f64,
+    /// Mean of (ψ − ψ̂)² (wrapped to ±π) over ticks \[rad²\].
+    pub yaw_mse: f64,
+    /// Mean of (v_b − v̂_local)² over ticks and the 3 axes [(m/s)²].
+    pub linear_velocity_mse: f64,
+    /// Mean of (φ − φ̂)² and (θ − θ̂)² over ticks and both angles \[rad²\].
+    pub roll_pitch_mse: f64,
+    /// Σ of the per-tick rewards (SignBot's weights, ×dt, clipped at −0.5).
+    pub cumulative_reward: f64,
+    /// Σ of each reward term's contributions, by term name.
+    pub reward_terms: std::collections::BTreeMap<String, f64>,
+    /// Whether the episode ran to its end.
+    pub survived: bool,
+    /// Simulated time survived \[s\].
+    pub survival_time: f64,
+    /// Largest joint-target step between ticks over the tracker's DoFs \[rad\] (smoothness).
+    pub max_target_step: f64,
+}
+
+/// One episode's result, as written to the metrics JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeReport {
+    /// The embodiment.
+    pub embodiment: String,
+    /// The physics backend.
+    pub backend: String,
+    /// The lower-body controller's name.
+    pub lower_body: String,
+    /// The seed.
+    pub seed: u64,
+    /// The signed text, when the reference knows it.
+    pub text: Option<String>,
+    /// Its difficulty bucket, when the text is known.
+    pub difficulty: Option<Difficulty>,
+    /// Physics and control rates \[Hz\].
+    pub physics_hz: f64,
+    /// Control rate \[Hz\].
+    pub control_hz: f64,
+    /// Requested length \[s\].
+    pub duration: f64,
+    /// Control ticks run.
+    pub ticks: usize,
+    /// Why it ended.
+    pub end: EndReason,
+    /// Ticks at which the lower body fell back to a safe command, with its reason (first 20).
+    pub fallbacks: Vec<(usize, String)>,
+    /// The metrics.
+    pub metrics: EpisodeMetrics,
+}
+
+/// What the robot did, tick by tick (arrays are `ticks × width`, row-major).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// DoF names, canonical order.
+    pub dof_names: Vec<String>,
+    /// Keypoint names.
+    pub keypoint_names: Vec<String>,
+    /// Episode time of each tick \[s\].
+    pub time: Vec<f64>,
+    /// Joint positions after the tick's physics steps.
+    pub q: Vec<f64>,
+    /// The reference joint positions the tick was scored against.
+    pub q_reference: Vec<f64>,
+    /// The PD targets sent.
+    pub targets: Vec<f64>,
+    /// Base position \[m\].
+    pub base_position: Vec<f64>,
+    /// Base orientation, quaternion **xyzw**.
+    pub base_orientation_xyzw: Vec<f64>,
+    /// The robot's keypoints in the world (`ticks × keypoints × 3`) \[m\].
+    pub keypoints: Vec<f64>,
+    /// The reference keypoints in the world \[m\].
+    pub reference_keypoints: Vec<f64>,
+    /// The reward of each tick.
+    pub reward: Vec<f64>,
+}
+
+/// A finished episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Episode {
+    /// The report (metrics).
+    pub report: EpisodeReport,
+    /// The trajectory, if recorded.
+    pub trajectory: Option<Trajectory>,
+}
+
+/// What one control tick ended with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickOutcome {
+    /// The tick's reward (0 if the tick could not be scored).
+    pub reward: f64,
+    /// Set when the episode ended at this tick.
+    pub end: Option<EndReason>,
+}
+
+impl TickOutcome {
+    /// Whether the episode ended by running its full length (a time-out, to bootstrap in RL).
+    pub fn timed_out(&self) -> bool {
+        matches!(self.end, Some(EndReason::Completed))
+    }
+}
+
+/// Everything an episode keeps between ticks (the runner's state), so that it can be driven one
+/// tick at a time (by a trainer) or run to the end ([`EpisodeRunner::run`]).
+#[derive(Debug)]
+pub struct EpisodeStepper {
+    spec: Arc<EmbodimentSpec>,
+    sampler: Arc<ReferenceSampler>,
+    config: EpisodeConfig,
+    backend: String,
+    data: ModelData,
+    ref_data: ModelData,
+    tracked: Vec<usize>,
+    key_links: Vec<usize>,
+    feet: Vec<usize>,
+    effort: Vec<f64>,
+    q_lo: Vec<f64>,
+    q_hi: Vec<f64>,
+    default_pose: Vec<f64>,
+    physics_hz: f64,
+    control_hz: f64,
+    decimation: usize,
+    period: f64,
+    rng: rand::rngs::SmallRng,
+    randomizer: Option<Randomizer>,
+    dynamics: DynamicsParams,
+    rewards: RewardState,
+    // Per episode.
+    start_time: f64,
+    duration: f64,
+    ticks: usize,
+    tick: usize,
+    lived: usize,
+    current: ReferenceSample,
+    preview: ReferenceSample,
+    sums: [f64; 4],
+    term_sums: [f64; RewardTerm::COUNT],
+    cumulative: f64,
+    end: Option<EndReason>,
+    fallbacks: Vec<(usize, String)>,
+    qd_prev: Vec<f64>,
+    action: Vec<f64>,
+    action_prev: Vec<f64>,
+    targets_prev: Option<Vec<f64>>,
+    max_target_step: f64,
+    key_pos: Vec<f64>,
+    key_ref_world: Vec<f64>,
+    key_ref: Vec<f64>,
+    feet_prev: Option<Vec<[f64; 3]>>,
+    next_push: Option<f64>,
+    next_gravity: Option<f64>,
+    fk_ref_q: Vec<f64>,
+    trajectory: Option<Trajectory>,
+}
+
+impl EpisodeStepper {
+    /// Checks the reference, the world and the configuration against the embodiment. The
+    /// lower-body controller's DoFs get the randomized gain scales.
+    pub fn new(
+        spec: Arc<EmbodimentSpec>,
+        backend: &str,
+        sampler: Arc<ReferenceSampler>,
+        config: &EpisodeConfig,
+        lower_dofs: &[usize],
+    ) -> Result<Self, ControlError> {
+        let model = spec.model();
+        let dof = model.dof();
+        let invalid = |what: &str, detail: String| ControlError::InvalidConfig {
+            what: what.into(),
+            detail,
+        };
+        if sampler.reference().embodiment != spec.name() || sampler.reference().dof() != dof {
+            return Err(ControlError::Reference {
+                detail: format!(
+                    "it was made for '{}' ({} DoFs), the episode runs '{}' ({dof} DoFs)",
+                    sampler.reference().embodiment,
+                    sampler.reference().dof(),
+                    spec.name()
+                ),
+            });
+        }
+        let physics_hz = config.physics_hz.unwrap_or(spec.rates().physics_hz);
+        let control_hz = config.control_hz.unwrap_or(spec.rates().control_hz);
+        let ratio = physics_hz / control_hz;
+        if !(control_hz > 0.0 && ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9) {
+            return Err(invalid(
+                "control rate",
+                format!("{control_hz} Hz does not divide the physics rate {physics_hz} Hz"),
+            ));
+        }
+        if !(config.action_scale > 0.0 && config.preview >= 0.0) {
+            return Err(invalid(
+                "episode",
+                format!(
+                    "action scale {} / preview {}",
+                    config.action_scale, config.preview
+                ),
+            ));
+        }
+        let layout = config.layout.resolve(model)?;
+        let period = 1.0 / control_hz;
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(config.seed);
+        let friction = 1.0;
+        let randomizer = config
+            .randomization
+            .clone()
+            .map(|r| Randomizer::new(r, model, lower_dofs, friction, &mut rng))
+            .transpose()?;
+        let feet: Vec<usize> = if spec.lower_body() == LowerBodyKind::Legged {
+            spec.contact_links().to_vec()
+        } else {
+            Vec::new()
+        };
+        let joints = model.dof_joints();
+        let k3 = 3 * layout.key_body_links().len();
+        let (current, preview) = (sampler.empty_sample(), sampler.empty_sample());
+        let stepper = Self {
+            config: config.clone(),
+            backend: backend.to_owned(),
+            data: model.data(),
+            ref_data: model.data(),
+            tracked: layout.tracked_dofs().to_vec(),
+            key_links: layout.key_body_links().to_vec(),
+            rewards: RewardState::new(config.reward_weights, period, feet.len())?,
+            feet,
+            effort: spec
+                .pd_gains()
+                .iter()
+                .map(|g| g.torque_limit / 0.8)
+                .collect(),
+            q_lo: joints
+                .iter()
+                .map(|&j| model.joints()[j].limits.lower)
+                .collect(),
+            q_hi: joints
+                .iter()
+                .map(|&j| model.joints()[j].limits.upper)
+                .collect(),
+            default_pose: spec.default_pose().to_vec(),
+            physics_hz,
+            control_hz,
+            decimation: ratio.round() as usize,
+            period,
+            rng,
+            dynamics: DynamicsParams::nominal(dof, friction, model.gravity().into()),
+            randomizer,
+            start_time: 0.0,
+            duration: 0.0,
+            ticks: 0,
+            tick: 0,
+            lived: 0,
+            current,
+            preview,
+            sums: [0.0; 4],
+            term_sums: [0.0; RewardTerm::COUNT],
+            cumulative: 0.0,
+            end: None,
+            fallbacks: Vec::new(),
+            qd_prev: vec![0.0; dof],
+            action: vec![0.0; lower_dofs.len()],
+            action_prev: vec![0.0; lower_dofs.len()],
+            targets_prev: None,
+            max_target_step: 0.0,
+            key_pos: vec![0.0; k3],
+            key_ref_world: vec![0.0; k3],
+            key_ref: vec![0.0; k3],
+            feet_prev: None,
+            next_push: None,
+            next_gravity: None,
+            fk_ref_q: model.neutral_configuration().as_slice().to_vec(),
+            trajectory: None,
+            spec,
+            sampler,
+        };
+        stepper.check_times(config.start_time, config.duration)?;
+        Ok(stepper)
+    }
+
+    fn check_times(&self, start: f64, duration: Option<f64>) -> Result<f64, ControlError> {
+        let length = self.sampler.duration();
+        if !(start >= 0.0 && start <= length) {
+            return Err(ControlError::Reference {
+                detail: format!(
+                    "start time {start} s is outside the reference (0 … {length:.3} s)"
+                ),
+            });
+        }
+        let duration = duration.unwrap_or(length - start);
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(ControlError::InvalidConfig {
+                what: "duration".into(),
+                detail: format!(
+                    "{duration} s (the reference is {length:.3} s long, the start {start:.3} s)"
+                ),
+            });
+        }
+        if start + duration > length + 1e-9 {
+            return Err(ControlError::Reference {
+                detail: format!(
+                    "the reference is {length:.3} s long; {duration:.3} s from {start:.3} s were asked for"
+                ),
+            });
+        }
+        Ok(duration)
+    }
+
+    /// The control period \[s\].
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+
+    /// The reference samples the next tick will use (current at τ, preview at τ + preview),
+    /// refreshed for the upcoming tick.
+    pub fn upcoming_samples(&mut self) -> (&ReferenceSample, &ReferenceSample) {
+        self.sample_refs();
+        (&self.current, &self.preview)
+    }
+
+    /// Episode time of the upcoming tick \[s\].
+    pub fn time(&self) -> f64 {
+        self.tick as f64 * self.period
+    }
+
+    fn sample_refs(&mut self) {
+        let length = self.sampler.duration();
+        let tau = self.start_time + self.time();
+        self.sampler.sample(tau, &mut self.current);
+        self.sampler
+            .sample((tau + self.config.preview).min(length), &mut self.preview);
+    }
+
+    /// Starts an episode at reference time `start_time` (`None`: the configuration's) lasting
+    /// `duration` (`None`: the configuration's, else the rest of the reference): draws the
+    /// episode's dynamics, resets the world to the start pose and the controller.
+    pub fn reset(
+        &mut self,
+        world: &mut dyn World,
+        controller: &mut DecoupledController,
+        start_time: Option<f64>,
+        duration: Option<f64>,
+    ) -> Result<(), ControlError> {
+        let spec = Arc::clone(&self.spec);
+        let model = spec.model();
+        let dims = world.dims();
+        if dims.dof != model.dof() || dims.nq != model.nq() {
+            return Err(ControlError::InvalidConfig {
+                what: "world".into(),
+                detail: format!(
+                    "it has {} DoFs / nq {}, the embodiment {} / {}",
+                    dims.dof,
+                    dims.nq,
+                    model.dof(),
+                    model.nq()
+                ),
+            });
+        }
+        if dims.contacts < self.feet.len() {
+            return Err(ControlError::InvalidConfig {
+                what: "world".into(),
+                detail: format!(
+                    "it reports {} contact forces; the embodiment's {} feet (its contact links) come first",
+                    dims.contacts,
+                    self.feet.len()
+                ),
+            });
+        }
+        let start = start_time.unwrap_or(self.config.start_time);
+        self.duration = self.check_times(start, duration.or(self.config.duration))?;
+        self.start_time = start;
+        if let Some(r) = &self.randomizer {
+            self.dynamics = r.episode(&mut self.rng);
+        }
+        world.set_dynamics(&self.dynamics)?;
+        self.tick = 0;
+        self.sample_refs();
+        let current = &self.current;
+        let mut q0 = spec.default_configuration();
+        let mut v0 = vec![0.0; model.nv()];
+        if self.config.start == StartPose::Reference {
+            let off = model.q_offset();
+            q0[off..].copy_from_slice(&current.q);
+            let voff = model.v_offset();
+            v0[voff..].copy_from_slice(&current.qd);
+            if model.is_floating() {
+                q0[3..7].copy_from_slice(&current.root_orientation_xyzw);
+                let local = current
+                    .root_orientation()
+                    .inverse_transform_vector(&Vector3::from(current.root_linear_velocity));
+                v0[0..3].copy_from_slice(local.as_slice());
+            }
+        }
+        world.reset(&q0, &v0)?;
+        self.rewards.reset();
+        self.ticks = (self.duration * self.control_hz + 1e-9).floor() as usize;
+        self.lived = 0;
+        self.sums = [0.0; 4];
+        self.term_sums = [0.0; RewardTerm::COUNT];
+        self.cumulative = 0.0;
+        self.end = None;
+        self.fallbacks.clear();
+        self.qd_prev
+            .copy_from_slice(world.state().joint_velocities());
+        self.action.fill(0.0);
+        self.action_prev.fill(0.0);
+        self.targets_prev = None;
+        self.max_target_step = 0.0;
+        self.feet_prev = None;
+        self.next_push = self.config.pushes.map(|p| p.interval);
+        self.next_gravity = self.randomizer.as_ref().and_then(|r| r.gravity_interval());
+        self.trajectory = self.config.record_trajectory.then(|| Trajectory {
+            dof_names: model.dof_names().map(str::to_owned).collect(),
+            keypoint_names: spec.keypoints().iter().map(|k| k.name.clone()).collect(),
+            ..Trajectory::default()
+        });
+        let state = world.state();
+        let input = ControlInput {
+            time: 0.0,
+            period: self.period,
+            state,
+            reference: &self.current,
+            preview: &self.preview,
+        };
+        controller.reset(&input)
+    }
+
+    /// Whether the episode has ended.
+    pub fn ended(&self) -> bool {
+        self.end.is_some()
+    }
+
+    fn finish(&mut self, reason: EndReason) -> TickOutcome {
+        self.end = Some(reason.clone());
+        TickOutcome {
+            reward: 0.0,
+            end: Some(reason),
+        }
+    }
+
+    /// One control tick: controller, physics steps, pushes and gravity, scoring, termination.
+    pub fn tick(
+        &mut self,
+        world: &mut dyn World,
+        controller: &mut DecoupledController,
+    ) -> Result<TickOutcome, ControlError> {
+        if let Some(end) = &self.end {
+            return Err(ControlError::InvalidConfig {
+                what: "episode".into(),
+                detail: format!("it has ended ({end:?}); reset it first"),
+            });
+        }
+        let spec = Arc::clone(&self.spec);
+        let model = spec.model();
+        let t = self.time();
+        self.sample_refs();
+        let state = world.state();
+        if !state.is_finite() {
+            return Ok(self.finish(EndReason::NonFiniteState {
+                detail: format!("at t = {t:.3} s"),
+            }));
+        }
+        let input = ControlInput {
+            time: t,
+            period: self.period,
+            state,
+            reference: &self.current,
+            preview: &self.preview,
+        };
+        let targets = match controller.tick(&input) {
+            Ok(t) => t.clone(),
+            Err(e) => {
+                return Ok(self.finish(EndReason::ControllerFailed {
+                    detail: e.to_string(),
+                }))
+            }
+        };
+        if let Some(reason) = controller.fallback() {
+            if self.fallbacks.len() < 20 {
+                self.fallbacks.push((self.tick, reason.to_owned()));
+            }
+        }
+        if let Some(prev) = &self.targets_prev {
+            for &j in controller.upper().dofs() {
+                self.max_target_step = self.max_target_step.max((targets.q[j] - prev[j]).abs());
+            }
+        }
+        for (a, &j) in self.action.iter_mut().zip(controller.lower().dofs()) {
+            *a = (targets.q[j] - self.default_pose[j]) / self.config.action_scale;
+        }
+        world.command(Command::Pd {
+            targets: &targets.q,
+            feedforward: Some(&targets.feedforward),
+        })?;
+        for _ in 0..self.decimation {
+            match world.step() {
+                Ok(()) => {}
+                Err(SimError::Diverged { detail, .. }) => {
+                    return Ok(self.finish(EndReason::Diverged { detail }));
+                }
+                Err(e) => return Err(e.into()),
+            }
+        }
+        self.tick += 1;
+        let t_after = t + self.period;
+        if let (Some(p), Some(due)) = (self.config.pushes, self.next_push) {
+            if t_after + 1e-9 >= due {
+                let delta = p.draw(world.state().base_linear_velocity, &mut self.rng);
+                world.push(delta)?;
+                self.next_push = Some(due + p.interval);
+            }
+        }
+        if let (Some(r), Some(due)) = (&self.randomizer, self.next_gravity) {
+            if t_after + 1e-9 >= due {
+                self.dynamics.gravity = r.gravity(&mut self.rng);
+                world.set_dynamics(&self.dynamics)?;
+                self.next_gravity = r.gravity_interval().map(|i| due + i);
+            }
+        }
+
+        // Score the post-physics state against the reference the tick used.
+        let state = world.state();
+        if !state.is_finite() {
+            return Ok(self.finish(EndReason::NonFiniteState {
+                detail: format!("after the physics steps at t = {t_after:.3} s"),
+            }));
+        }
+        let current = &self.current;
+        let q = state.joint_positions();
+        let qd = state.joint_velocities();
+        let nonfinite = |what: &str, e: signbot_core::model::StateError| ControlError::NonFinite {
+            what: what.into(),
+            detail: e.to_string(),
+        };
+        kinematics::forward_kinematics(model, &mut self.data, &state.q)
+            .map_err(|e| nonfinite("state", e))?;
+        let off = model.q_offset();
+        self.fk_ref_q[off..].copy_from_slice(&current.q);
+        kinematics::forward_kinematics(model, &mut self.ref_data, &self.fk_ref_q)
+            .map_err(|e| nonfinite("reference", e))?;
+        let ref_rot = quat_from_xyzw(&current.root_orientation_xyzw);
+        for (k, &l) in self.key_links.iter().enumerate() {
+            let p = kinematics::link_pose(model, &self.data, l).translation;
+            self.key_pos[3 * k..3 * k + 3].copy_from_slice(p.as_slice());
+            let local = kinematics::link_pose(model, &self.ref_data, l).translation;
+            let world_ref = ref_rot * local + Vector3::from(current.root_position);
+            self.key_ref_world[3 * k..3 * k + 3].copy_from_slice(world_ref.as_slice());
+        }
+        key_body_targets(
+            &self.key_ref_world,
+            &current.root_position,
+            &state.base_position,
+            &mut self.key_ref,
+        );
+        let foot_pos: Vec<[f64; 3]> = self
+            .feet
+            .iter()
+            .map(|&l| {
+                kinematics::link_pose(model, &self.data, l)
+                    .translation
+                    .into()
+            })
+            .collect();
+        let period = self.period;
+        let foot_vel: Vec<[f64; 3]> = match &self.feet_prev {
+            Some(prev) => foot_pos
+                .iter()
+                .zip(prev)
+                .map(|(a, b)| [0, 1, 2].map(|i| (a[i] - b[i]) / period))
+                .collect(),
+            None => vec![[0.0; 3]; self.feet.len()],
+        };
+        let foot_heights: Vec<f64> = foot_pos.iter().map(|p| p[2]).collect();
+        // The feet are the embodiment's contact links, in the world spec's order: their forces
+        // are the state's first entries.
+        let foot_forces = &state.contact_forces[..self.feet.len()];
+        let rpy = roll_pitch_yaw(&state.base_orientation_xyzw);
+        let rpy_ref = current.root_roll_pitch_yaw();
+        let v_b: [f64; 3] = state.base_linear_velocity_local().into();
+        let v_ref: [f64; 3] = ref_rot
+            .inverse_transform_vector(&Vector3::from(current.root_linear_velocity))
+            .into();
+        let q_ref_tracked: Vec<f64> = self.tracked.iter().map(|&j| current.q[j]).collect();
+        let step = self.rewards.step(&RewardInput {
+            q,
+            qd,
+            qd_prev: &self.qd_prev,
+            q_default: &self.default_pose,
+            torques: &state.tau,
+            effort: &self.effort,
+            q_lo: &self.q_lo,
+            q_hi: &self.q_hi,
+            tracked_dofs: &self.tracked,
+            q_ref_tracked: &q_ref_tracked,
+            lower_dofs: controller.lower().dofs(),
+            key_body_pos: &self.key_pos,
+            key_body_pos_ref: &self.key_ref,
+            base_lin_vel: v_b,
+            lin_vel_ref_local: v_ref,
+            base_ang_vel: state.base_angular_velocity_local().into(),
+            projected_gravity: state.imu.projected_gravity,
+            rpy,
+            rpy_ref,
+            foot_forces,
+            foot_vel: &foot_vel,
+            foot_heights: &foot_heights,
+            collision_forces: &[],
+            action: &self.action,
+            action_prev: &self.action_prev,
+        });
+        let step = match step {
+            Ok(s) => s,
+            Err(e) => {
+                return Ok(self.finish(EndReason::NonFiniteState {
+                    detail: e.to_string(),
+                }))
+            }
+        };
+        self.cumulative += step.total;
+        for (s, c) in self.term_sums.iter_mut().zip(step.contributions) {
+            *s += c;
+        }
+        let tracked = &self.tracked;
+        let dof_sq: f64 = tracked.iter().map(|&j| (q[j] - current.q[j]).powi(2)).sum();
+        self.sums[0] += if tracked.is_empty() {
+            0.0
+        } else {
+            dof_sq / tracked.len() as f64
+        };
+        self.sums[1] += wrap_angle(rpy[2] - rpy_ref[2]).powi(2);
+        self.sums[2] += (0..3).map(|i| (v_b[i] - v_ref[i]).powi(2)).sum::<f64>() / 3.0;
+        self.sums[3] += ((rpy[0] - rpy_ref[0]).powi(2) + (rpy[1] - rpy_ref[1]).powi(2)) / 2.0;
+        self.lived += 1;
+        if let Some(tr) = self.trajectory.as_mut() {
+            tr.time.push(t_after);
+            tr.q.extend_from_slice(q);
+            tr.q_reference.extend_from_slice(&current.q);
+            tr.targets.extend_from_slice(&targets.q);
+            tr.base_position.extend_from_slice(&state.base_position);
+            tr.base_orientation_xyzw
+                .extend_from_slice(&state.base_orientation_xyzw);
+            for k in spec.keypoints() {
+                tr.keypoints
+                    .extend_from_slice(k.position(model, &self.data).as_slice());
+            }
+            tr.reference_keypoints.extend_from_slice(&current.keypoints);
+            tr.reward.push(step.total);
+        }
+        self.qd_prev.copy_from_slice(qd);
+        self.action_prev.copy_from_slice(&self.action);
+        self.targets_prev = Some(targets.q);
+        self.feet_prev = Some(foot_pos);
+
+        let tm = &self.config.termination;
+        let height = state.base_position[2];
+        let g = state.imu.projected_gravity;
+        let tilt = (-g[2]).clamp(-1.0, 1.0).acos();
+        let floating = model.is_floating();
+        let end = if tm.min_base_height.is_some_and(|h| floating && height < h) {
+            Some(EndReason::Fell { height })
+        } else if tm.max_tilt.is_some_and(|m| floating && tilt > m) {
+            Some(EndReason::Tilted { tilt })
+        } else if tm.max_dof_error.is_some_and(|m| dof_sq.sqrt() > m) {
+            Some(EndReason::DofErrorExceeded {
+                error: dof_sq.sqrt(),
+            })
+        } else if self.tick >= self.ticks {
+            Some(EndReason::Completed)
+        } else {
+            None
+        };
+        self.end = end.clone();
+        Ok(TickOutcome {
+            reward: step.total,
+            end,
+        })
+    }
+
+    /// The report of the episode so far (complete once it has ended).
+    pub fn report(&self, controller: &DecoupledController) -> EpisodeReport {
+        let lived = self.lived;
+        let mean = |s: f64| {
+            if lived > 0 {
+                s / lived as f64
+            } else {
+                f64::NAN
+            }
+        };
+        let text = self.sampler.reference().text.clone();
+        let end = self.end.clone().unwrap_or(EndReason::Completed);
+        let weights = &self.config.reward_weights;
+        EpisodeReport {
+            embodiment: self.spec.name().to_owned(),
+            backend: self.backend.clone(),
+            lower_body: controller.lower().name().to_owned(),
+            seed: self.config.seed,
+            difficulty: text.as_deref().map(Difficulty::of_text),
+            text,
+            physics_hz: self.physics_hz,
+            control_hz: self.control_hz,
+            duration: self.duration,
+            ticks: lived,
+            fallbacks: self.fallbacks.clone(),
+            metrics: EpisodeMetrics {
+                dof_position_mse: mean(self.sums[0]),
+                yaw_mse: mean(self.sums[1]),
+                linear_velocity_mse: mean(self.sums[2]),
+                roll_pitch_mse: mean(self.sums[3]),
+                cumulative_reward: self.cumulative,
+                reward_terms: RewardTerm::ALL
+                    .iter()
+                    .filter(|t| weights.get(**t) != 0.0)
+                    .map(|t| (t.name().to_owned(), self.term_sums[t.index()]))
+                    .collect(),
+                survived: end.survived(),
+                survival_time: lived as f64 * self.period,
+                max_target_step: self.max_target_step,
+            },
+            end,
+        }
+    }
+
+    /// Takes the recorded trajectory (if recording).
+    pub fn take_trajectory(&mut self) -> Option<Trajectory> {
+        self.trajectory.take()
+    }
+}
+
+/// Runs whole episodes of one embodiment.
+#[derive(Debug)]
+pub struct EpisodeRunner<'a> {
+    spec: &'a EmbodimentSpec,
+    backend: String,
+}
+
+impl<'a> EpisodeRunner<'a> {
+    /// A runner for `spec` on a backend called `backend` (for the report).
+    pub fn new(spec: &'a EmbodimentSpec, backend: &str) -> Self {
+        Self {
+            spec,
+            backend: backend.to_owned(),
+        }
+    }
+
+    /// Runs one episode: resets `world`, drives it with `controller` along `sampler`'s reference.
+    /// Errors are for things that make the episode meaningless (a reference for another robot,
+    /// a bad configuration, a world that refuses a reset); a fall, a divergence or a non-finite
+    /// state end the episode with their reason in the report instead.
+    pub fn run(
+        &mut self,
+        world: &mut dyn World,
+        controller: &mut DecoupledController,
+        sampler: &ReferenceSampler,
+        config: &EpisodeConfig,
+    ) -> Result<Episode, ControlError> {
+        let lower = controller.lower().dofs().to_vec();
+        let mut stepper = EpisodeStepper::new(
+            Arc::new(self.spec.clone()),
+            &self.backend,
+            Arc::new(sampler.clone()),
+            config,
+            &lower,
+        )?;
+        stepper.reset(world, controller, None, None)?;
+        loop {
+            let outcome = stepper.tick(world, controller)?;
+            if outcome.end.is_some() {
+                break;
+            }
+        }
+        Ok(Episode {
+            report: stepper.report(controller),
+            trajectory: stepper.take_trajectory(),
+        })
+    }
+}
+
+/// Mean and standard deviation (population) of a metric over episodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MeanStd {
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub std: f64,
+}
+
+impl MeanStd {
+    /// Of a set of values (NaN mean for none).
+    pub fn of(values: &[f64]) -> Self {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        Self {
+            mean,
+            std: var.sqrt(),
+        }
+    }
+}
+
+/// The metrics of several episodes (seeds, clips) summarized as mean ± std.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricsSummary {
+    /// Episodes summarized.
+    pub episodes: usize,
+    /// DoF position MSE.
+    pub dof_position_mse: MeanStd,
+    /// Yaw MSE.
+    pub yaw_mse: MeanStd,
+    /// Linear velocity MSE.
+    pub linear_velocity_mse: MeanStd,
+    /// Roll & pitch MSE.
+    pub roll_pitch_mse: MeanStd,
+    /// Cumulative reward.
+    pub cumulative_reward: MeanStd,
+    /// Fraction of episodes survived.
+    pub survival_rate: f64,
+}
+
+impl MetricsSummary {
+    /// Summarizes episodes (the metrics of each are averaged over the ticks it lived).
+    pub fn of(reports: &[&EpisodeReport]) -> Self {
+        let get = |f: fn(&EpisodeMetrics) -> f64| {
+            MeanStd::of(
+                &reports
+                    .iter()
+                    .map(|r| f(&r.metrics))
+                    .filter(|x| x.is_finite())
+                    .collect::<Vec<_>>(),
+            )
+        };
+        Self {
+            episodes: reports.len(),
+            dof_position_mse: get(|m| m.dof_position_mse),
+            yaw_mse: get(|m| m.yaw_mse),
+            linear_velocity_mse: get(|m| m.linear_velocity_mse),
+            roll_pitch_mse: get(|m| m.roll_pitch_mse),
+            cumulative_reward: get(|m| m.cumulative_reward),
+            survival_rate: reports.iter().filter(|r| r.metrics.survived).count() as f64
+                / reports.len().max(1) as f64,
+        }
+    }
+
+    /// Summaries per difficulty bucket (episodes without text are left out), then all together.
+    pub fn by_difficulty(reports: &[EpisodeReport]) -> Vec<(String, Self)> {
+        let mut out = Vec::new();
+        for d in [Difficulty::Easy, Difficulty::Medium, Difficulty::Hard] {
+            let of: Vec<&EpisodeReport> =
+                reports.iter().filter(|r| r.difficulty == Some(d)).collect();
+            if !of.is_empty() {
+                out.push((d.name().to_owned(), Self::of(&of)));
+            }
+        }
+        out.push((
+            "all".to_owned(),
+            Self::of(&reports.iter().collect::<Vec<_>>()),
+        ));
+        out
+    }
+}
+
+/// The paper's evaluation seeds.
+pub const EVALUATION_SEEDS: [u64; 3] = [123, 321, 1];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn difficulty_buckets_follow_the_paper() {
+        assert_eq!(Difficulty::of_text("hello"), Difficulty::Easy);
+        assert_eq!(Difficulty::of_text(&"w ".repeat(10)), Difficulty::Easy);
+        assert_eq!(Difficulty::of_text(&"w ".repeat(11)), Difficulty::Medium);
+        assert_eq!(Difficulty::of_text(&"w ".repeat(20)), Difficulty::Medium);
+        assert_eq!(Difficulty::of_text(&"w ".repeat(21)), Difficulty::Hard);
+    }
+
+    #[test]
+    fn mean_std_is_the_population_one() {
+        let m = MeanStd::of(&[1.0, 3.0]);
+        assert_eq!((m.mean, m.std), (2.0, 1.0));
+    }
+
+    #[test]
+    fn yaw_errors_wrap() {
+        assert!((wrap_angle(2.0 * std::f64::consts::PI - 0.1) + 0.1).abs() < 1e-12);
+    }
+}
