@@ -55,7 +55,7 @@ name = "rapier_h1"
 path = "$root/backends/mujoco/benches/support/rapier_h1.rs"
 
 [dependencies]
-signbot = { path = "$root/sdk" }
+signbot = { path = "$root/sdk/signbot" }
 signbot-backend-rapier = { path = "$root/backends/rapier" }
 TOML
   cp Cargo.lock "$crate/Cargo.lock"

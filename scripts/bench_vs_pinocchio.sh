@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Benchmark signbot's kinematics/dynamics against pinocchio on the same 55-DoF floating-base
 # humanoid and the same state, in one run:
-#   1. cargo bench -p signbot --bench dynamics    (criterion; median of each benchmark)
+#   1. cargo bench -p signbot-core --bench dynamics    (criterion; median of each benchmark)
 #   2. scripts/bench/pinocchio_timing.py          (pin 4.1.0 via timeit, Python overhead subtracted)
 #   3. a ratio table (signbot / pinocchio net)  -> target/bench_vs_pinocchio.md and stdout
 #
@@ -29,9 +29,9 @@ CRITERION="$TARGET_DIR/criterion/humanoid55"
 PIN_JSON="$TARGET_DIR/pinocchio_timing.json"
 REPORT="$TARGET_DIR/bench_vs_pinocchio.md"
 
-echo "== cargo bench -p signbot --bench dynamics" >&2
+echo "== cargo bench -p signbot-core --bench dynamics" >&2
 STARTED="$("$PY" -c 'import time; print(time.time())')"   # older estimates are stale
-cargo bench -p signbot --bench dynamics -- "$@" >&2
+cargo bench -p signbot-core --bench dynamics -- "$@" >&2
 
 echo "== pinocchio" >&2
 "$PY" scripts/bench/pinocchio_timing.py > "$PIN_JSON"
@@ -70,7 +70,7 @@ lines = [
     "",
     "CPU: %s. pinocchio %s (PyPI `pin`), timed from Python with the binding overhead "
     "subtracted (see scripts/bench/pinocchio_timing.py); signbot: criterion median "
-    "(`cargo bench -p signbot --bench dynamics`). Ratio = signbot / pinocchio net; "
+    "(`cargo bench -p signbot-core --bench dynamics`). Ratio = signbot / pinocchio net; "
     "below 1 means signbot is faster. pinocchio calls: forwardKinematics, "
     "computeFrameJacobian(LOCAL_WORLD_ALIGNED) of the last link, rnea, crba and aba (default "
     "Convention.LOCAL), jacobianCenterOfMass." % (cpu, pinocchio.__version__),

@@ -25,8 +25,8 @@ export SIGNBOT_REQUIRE_MUJOCO=1
 mujoco_feature=(--features signbot-backend-mujoco/mujoco)
 
 echo "==> golden fixtures: regenerating with pinocchio and comparing to the committed ones"
-"$SIGNBOT_PYTHON" scripts/golden/pinocchio_golden.py --check sdk/tests/fixtures
-"$SIGNBOT_PYTHON" scripts/golden/metrics_text_golden.py --check sdk/tests/fixtures/metrics/text_extra.json
+"$SIGNBOT_PYTHON" scripts/golden/pinocchio_golden.py --check sdk/core/tests/fixtures
+"$SIGNBOT_PYTHON" scripts/golden/metrics_text_golden.py --check sdk/metrics/tests/fixtures/metrics/text_extra.json
 
 echo "==> motion fixtures: the committed files are what their script writes"
 "$SIGNBOT_PYTHON" scripts/fixtures/make_motion_fixtures.py --check

@@ -34,7 +34,7 @@ fn repo(path: &str) -> PathBuf {
 #[test]
 fn new_writes_a_skeleton_that_check_accepts_once_filled_in() {
     let dir = TempDir::new("new");
-    let urdf = repo("sdk/tests/fixtures/urdf/humanoid55_floating.urdf");
+    let urdf = repo("sdk/core/tests/fixtures/urdf/humanoid55_floating.urdf");
     let out = signbot(&[
         "embodiment",
         "new",
@@ -87,7 +87,7 @@ fn new_writes_a_skeleton_that_check_accepts_once_filled_in() {
 #[test]
 fn joints_with_uninformative_names_are_left_for_the_user() {
     let dir = TempDir::new("unnamed");
-    let urdf = repo("sdk/tests/fixtures/urdf/random_05_fixed.urdf");
+    let urdf = repo("sdk/core/tests/fixtures/urdf/random_05_fixed.urdf");
     let out = signbot(&[
         "embodiment",
         "new",

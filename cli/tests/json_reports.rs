@@ -19,7 +19,7 @@ fn embodiment_new_reports_the_manifest_as_json() {
     std::fs::remove_dir_all(&dir).ok();
     let urdf = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../sdk/tests/fixtures/urdf/humanoid55_floating.urdf"
+        "/../sdk/core/tests/fixtures/urdf/humanoid55_floating.urdf"
     );
     let out = signbot(&[
         "embodiment",

@@ -7,7 +7,7 @@ use common::signbot;
 fn model_reports_the_humanoid_as_json() {
     let out = signbot(&[
         "model",
-        "sdk/tests/fixtures/urdf/humanoid55_floating.urdf",
+        "sdk/core/tests/fixtures/urdf/humanoid55_floating.urdf",
         "--json",
     ]);
     assert!(

@@ -13,7 +13,7 @@ fn an_amass_clip_becomes_an_h1_reference() {
         "--embodiment",
         "h1",
         "--motion",
-        "sdk/tests/fixtures/motion/amass_smplx.npz",
+        "sdk/motion-io/tests/fixtures/motion/amass_smplx.npz",
         "--out",
         out.to_str().unwrap(),
         "--json",
@@ -39,7 +39,7 @@ fn mean_relative_hands_without_a_mean_are_refused_with_advice() {
         "--embodiment",
         "h1",
         "--motion",
-        "sdk/tests/fixtures/motion/signavatars.pkl",
+        "sdk/motion-io/tests/fixtures/motion/signavatars.pkl",
         "--out",
         "/nonexistent/never_written.json",
     ]);
@@ -61,7 +61,7 @@ fn a_nan_clip_is_refused_and_nothing_is_written() {
         "--embodiment",
         "h1",
         "--motion",
-        "sdk/tests/fixtures/motion/amass_nan.npz",
+        "sdk/motion-io/tests/fixtures/motion/amass_nan.npz",
         "--out",
         out.to_str().unwrap(),
     ]);

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Time dex-retargeting's vector retargeting on the Linker hand, for comparison with
-`cargo bench -p signbot --bench hand_retarget` (group hand_retarget/linker_right).
+`cargo bench -p signbot-retarget --bench hand_retarget` (group hand_retarget/linker_right).
 
     python dex_retargeting_timing.py [--manifest PATH] [--repeat N] [--out FILE]
 
@@ -11,7 +11,7 @@ low_pass_alpha; huber_delta / normal_delta at dex-retargeting's defaults, which 
 uses), on the manifest's URDF with its capsules rewritten as cylinders (dex-retargeting's
 vendored yourdfpy does not know <capsule>; geometry plays no part in the kinematics).
 
-The keypoint sequence is the one of sdk/benches/hand_retarget.rs, computed here with pinocchio's
+The keypoint sequence is the one of sdk/retarget/benches/hand_retarget.rs, computed here with pinocchio's
 forward kinematics (which agrees with signbot's to 1e-9): frame k at t = k/30 s (300 frames); joint
 j of JOINTS at lo + (hi - lo)(0.5 + 0.4 sin(2 pi (0.3 + 0.05 j) t + 0.9 j)); the human keypoint of
 vector i at R_palm^T (p_tip - p_palm) / s + 3 mm (sin(1.3t + i), cos(0.7t + 2i), sin(0.5t + 3i)),

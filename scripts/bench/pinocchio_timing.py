@@ -4,7 +4,7 @@
     python pinocchio_timing.py [--urdf PATH] [--repeat N] [--min-time S]
 
 Loads the URDF with a free-flyer root (as scripts/golden/pinocchio_golden.py does), builds the
-same deterministic state as sdk/benches/dynamics.rs -- mapped from signbot's canonical joint
+same deterministic state as sdk/core/benches/dynamics.rs -- mapped from signbot's canonical joint
 order (depth-first from the root link, child joints in URDF document order) to pinocchio's by
 joint name -- and times, each with timeit (best of --repeat runs):
 
@@ -47,7 +47,7 @@ import pinocchio as pin
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
-DEFAULT_URDF = os.path.join(REPO, "sdk", "tests", "fixtures", "urdf", "humanoid55_floating.urdf")
+DEFAULT_URDF = os.path.join(REPO, "sdk", "core", "tests", "fixtures", "urdf", "humanoid55_floating.urdf")
 
 
 def load_golden_module():
@@ -61,7 +61,7 @@ def load_golden_module():
 
 def canonical_order(path):
     """signbot's canonical order: links and joints depth-first from the root link, child joints
-    in document order (sdk/src/model/urdf.rs). A floating joint from a world link is dropped.
+    in document order (sdk/core/src/model/urdf.rs). A floating joint from a world link is dropped.
     Returns (links, dof_joint_names)."""
     root_el = ET.parse(path).getroot()
     links = [l.get("name") for l in root_el.findall("link")]
@@ -89,7 +89,7 @@ def canonical_order(path):
 
 
 def signbot_state(n_dof):
-    """The state of sdk/benches/dynamics.rs, in signbot's order (floating base)."""
+    """The state of sdk/core/benches/dynamics.rs, in signbot's order (floating base)."""
     quat = [0.1, 0.2, 0.3, 0.9]
     n = math.sqrt(sum(x * x for x in quat))
     q = [0.1, -0.2, 1.0] + [x / n for x in quat] + [0.3 * math.sin(i * 0.7) for i in range(n_dof)]

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Writes embodiments/h1/h1.urdf: the Unitree H1 extended as in SignBot to 55 DoF.
 
-19 body joints (h1.md §2, UR-v1 = SignBot kinematics, hip-pitch range [-3.14, 2.53]), v1 inertials
-(h1.md §3.1; the elbows use SignBot's 0.723 kg link with the h1_with_hand tensor, h1.md §1),
-UR-v1/SignBot primitive collision geometry (h1.md §4; visual = collision), the fixed sensor frames,
-the ExBody keypoint frames, and per arm the SignBot extension (h1.md §5): forearm roll
+19 body joints (UR-v1 h1.urdf = SignBot kinematics, hip-pitch range [-3.14, 2.53]), v1 inertials
+(UR-v1; the elbows use SignBot's 0.723 kg link with the h1_with_hand tensor), UR-v1/SignBot
+primitive collision geometry (visual = collision), the fixed sensor frames, the ExBody keypoint
+frames, and per arm the SignBot extension (SB h1_linker_extrawrist.urdf): forearm roll
 ``*_hand_joint``, a wrist base, ``*_wrist_joint0/1`` and a Linker L20_8 hand (15 active joints,
 ``linker_hand.py``). Left finger joints/links carry the ``L_`` prefix, right ones none; the palms
 are ``L_base_link`` / ``R_base_link``.
@@ -13,11 +13,11 @@ Only the left side (and the centre line) is transcribed; the right side is gener
 in the sagittal (x-z) plane, so it is exact: origin y and CoM y negated, roll and yaw negated,
 ixy and iyz negated; a joint keeps its axis and its range becomes [-upper, -lower] when the mirror
 reverses the axis (x and z axes). The Linker hands are the exception: LinkerBot's left hand is its
-own model (linker_hand.md §2.2), used as published.
+own model (LS linker_hand_l20_8_left.urdf), used as published.
 
 Document order: every link's child joints are written sorted by joint name, depth first, so the
 canonical DoF order of signbot (depth first, document order) equals SignBot's Isaac Gym order
-(h1.md §6, index 0 left_hip_yaw_joint ... 54 thumb_joint4).
+(SB legged_robot_hand.py, index 0 left_hip_yaw_joint ... 54 thumb_joint4).
 
 Stdlib only; ``--check`` compares with the file on disk instead of writing (exit 1 when stale).
 """
@@ -44,7 +44,7 @@ from linker_hand import (  # noqa: E402  (the sibling module)
 
 PI_2 = "1.5707963267948966"
 
-# h1.md §2 (UR-v1 = SB), left side and centre. joint | parent | child | xyz | rpy | axis |
+# UR-v1 h1.urdf (= SB), left side and centre. joint | parent | child | xyz | rpy | axis |
 # lower | upper | effort | velocity.
 BODY_JOINTS = """
 left_hip_yaw_joint        | pelvis                   | left_hip_yaw_link        | 0 0.0875 -0.1742        | 0 0 0        | 0 0 1 | -0.43 | 0.43 | 200 | 23
@@ -59,7 +59,7 @@ left_shoulder_yaw_joint   | left_shoulder_roll_link  | left_shoulder_yaw_link   
 left_elbow_joint          | left_shoulder_yaw_link   | left_elbow_link          | 0.0185 0 -0.198         | 0 0 0        | 0 1 0 | -1.25 | 2.61 | 18  | 20
 """
 
-# h1.md §5 (SB h1_linker_extrawrist.urdf), left arm; the palm mount is the hand's mount joint.
+# SB h1_linker_extrawrist.urdf, left arm; the palm mount is the hand's mount joint.
 EXTENSION_JOINTS = """
 left_hand_joint         | left_elbow_link      | left_hand_link       | 0.2605 0 -0.0185 | 0 0 0          | 1 0 0 | -3.0543261909900767 | 3.0543261909900767 | 6   | 12
 L_wrist_base_link_joint | left_hand_link       | left_wrist_base_link | 0.01 0 0         | 0 1.57 0       | -     | -                   | -                  | -   | -
@@ -68,7 +68,7 @@ left_wrist_joint1       | left_wrist_link0     | left_wrist_link1     | 0 0 0   
 """
 PALM_MOUNT_LEFT = ("0 0 0.025", "0 0 -1.57")  # L_base_link_joint; right: yaw +1.57 (mirror)
 
-# h1.md §2 fixed sensor frames (UR), children of torso_link: joint | link | xyz | rpy.
+# UR-v1 h1.urdf fixed sensor frames, children of torso_link: joint | link | xyz | rpy.
 SENSOR_FRAMES = """
 imu_joint              | imu_link              | -0.04452 -0.01891 0.27756             | 0 0 0
 logo_joint             | logo_link             | 0 0 0                                 | 0 0 0
@@ -77,7 +77,7 @@ d435_rgb_module_joint  | d435_rgb_module_link  | 0.10848474394 0.0325 0.69317107
 mid360_joint           | mid360_link           | 0.04729990180 0 0.67492878653         | 0 0.243124 0
 """
 
-# h1.md §2 last paragraph: ExBody keypoint frames (EX h1_custom_collision.urdf), left side:
+# ExBody keypoint frames (EX h1_custom_collision.urdf), left side:
 # keypoint | parent link | xyz (zero rpy). Joint `left_<kp>_keypoint_joint`, link `left_<kp>_keypoint_link`.
 KEYPOINT_FRAMES = """
 hip      | left_hip_pitch_link     | 0 0 0
@@ -89,10 +89,10 @@ elbow    | left_elbow_link         | 0 0 0
 hand     | left_elbow_link         | 0.3 0 0
 """
 
-# h1.md §3.1 v1 inertials (UR-v1), left side and centre: link | mass | CoM | ixx | iyy | izz |
+# UR-v1 h1.urdf (v1) inertials, left side and centre: link | mass | CoM | ixx | iyy | izz |
 # ixy | ixz | iyz. The elbow row is SignBot's: 0.723 kg, UR-v1 CoM, the UR h1_with_hand tensor
-# (h1.md §1; the plain UR-v1 tensor is 0.00042388 / 0.0060062 / 0.0060023 / -3.6086E-05 /
-# 0.00029293 / 4.664E-06).
+# (as SB h1_linker_extrawrist.urdf; the plain UR-v1 tensor is 0.00042388 / 0.0060062 / 0.0060023 /
+# -3.6086E-05 / 0.00029293 / 4.664E-06).
 BODY_INERTIALS = """
 pelvis                   | 5.39   | -0.0002 4E-05 -0.04522       | 0.044582    | 0.0082464   | 0.049021    | 8.7034E-05   | -1.9893E-05 | 4.021E-06
 left_hip_yaw_link        | 2.244  | -0.04923 0.0001 0.0072       | 0.0025731   | 0.0030444   | 0.0022883   | 9.159E-06    | -0.00051948 | 1.949E-06
@@ -107,8 +107,8 @@ left_shoulder_yaw_link   | 0.839  | 0.01365 0.002767 -0.16266    | 0.003664    |
 left_elbow_link          | 0.723  | 0.164862 0.000118 -0.015734  | 0.00049639  | 0.006456355 | 0.006450997 | -3.3971e-05  | 0.000316026 | 4.929e-06
 """
 
-# h1.md §5 extension inertials, left side. hand_link mirrors; the three wrist links are identical
-# on both sides in SB (not mirrored), so they are copied.
+# SB h1_linker_extrawrist.urdf extension inertials, left side. hand_link mirrors; the three wrist
+# links are identical on both sides in SB (not mirrored), so they are copied.
 EXTENSION_INERTIALS = """
 left_hand_link       | 0.014             | 0.003993 -0.000094 0                                                 | 3.449e-06            | 1.917e-06           | 1.932e-06            | 6e-09                 | 0                     | 0
 left_wrist_base_link | 0.115579980262108 | 9.99321351290994e-05 -0.00111139342414086 0.0515259527999158          | 5.09331475755109e-05 | 4.6501536837116e-05 | 6.58719176086666e-05 | -8.47130445706597e-08 | -1.50585718657446e-09 | -9.51890257120986e-08
@@ -122,7 +122,7 @@ ESTIMATE_NOTE = (
     "available to this project."
 )
 
-# h1.md §4, UR-v1 = SB primitives (left side and centre): link -> [(geometry, xyz, rpy)].
+# UR-v1 h1.urdf = SB primitives (left side and centre): link -> [(geometry, xyz, rpy)].
 BODY_SHAPES = {
     "pelvis": [('<sphere radius="0.05"/>', "0 0 0", "0 0 0")],
     "left_hip_yaw_link": [('<cylinder radius="0.01" length="0.02"/>', "0.02 0 0", f"0 {PI_2} 0")],
@@ -299,15 +299,16 @@ def build() -> tuple[str, dict]:
 HEADER = """{generated}
      Unitree H1 extended as in SignBot (qiaoguanren/Signbot @ d677fd8, h1_linker_extrawrist.urdf) to
      55 DoF: 19 body joints + per arm forearm roll (*_hand_joint), wrist_joint0/1 and a Linker
-     L20_8 hand with 15 active joints. Authored from the reference tables of h1.md (sections 2-6)
-     and linker_hand.md; source tags UR-v1 (unitree_ros @ a3b70ca), SB, EX (expressive-humanoid
-     @ 511f495), LS (linkerhand-sim @ ae543a2). See embodiments/h1/README.md.
+     L20_8 hand with 15 active joints. Authored from the public upstream files tagged UR-v1
+     (unitree_ros @ a3b70ca), SB, EX (expressive-humanoid @ 511f495), LS (linkerhand-sim
+     @ ae543a2). See embodiments/h1/README.md.
      Kinematics: UR-v1 = SB (hip pitch [-3.14, 2.53]); inertials v1 (total 51.601 kg body),
      elbow 0.723 kg with SB's tensor; extension and hand inertials from SB / LS.
      Geometry (visual = collision): UR-v1 primitives for the body; ESTIMATED primitives for the
      wrist and the Linker hands (the STL meshes SB collides with are not available).
      Canonical DoF order (depth first, children in document order, here sorted by joint name)
-     = SignBot's Isaac Gym order, h1.md section 6. Right side generated by exact mirroring."""
+     = SignBot's Isaac Gym order (SB legged_robot_hand.py). Right side generated by exact
+     mirroring."""
 
 
 def main(argv=None) -> int:

@@ -73,13 +73,13 @@ __all__ = ["l20_8_hand", "l20_hand", "standalone_urdf", "FINGERS"]
 FINGERS = ("thumb", "index", "middle", "ring", "little")
 
 # ---------------------------------------------------------------------------------------------
-# Source tables (linker_hand.md; tags LS = linker-bot/linkerhand-sim @ ae543a2,
+# Source tables (tags LS = linker-bot/linkerhand-sim @ ae543a2,
 # SB = qiaoguanren/Signbot @ d677fd8). Link names as in LS (lower-case "link"); renamed on output.
 # Columns: joint | SignBot type | parent | child | origin xyz | origin rpy | axis | lower | upper |
 #          effort | velocity. Numbers are kept as the published strings.
 # ---------------------------------------------------------------------------------------------
 
-# linker_hand.md §2.1 (LS linker_hand_l20_8_right.urdf; SB linker_hand_right.urdf).
+# Right L20_8 (LS linker_hand_l20_8_right.urdf; SB linker_hand_right.urdf).
 _L20_8_RIGHT = """
 thumb_joint0  | fixed    | base_link   | thumb_link0  | -0.0025189 0.0050821 0.052292   | 0 0 0        | 1 0 0 | 0     | 1.57 | 100 | 1
 thumb_joint1  | revolute | thumb_link0 | thumb_link1  | 0.024705 0.00083336 -0.00445    | 0 -0.15521 0 | 0 0 1 | -1.57 | 0    | 100 | 1
@@ -109,7 +109,7 @@ little_joint3 | revolute | little_link2| little_link3 | 0.0084126 0.0056405 0.03
 little_joint4 | tip      | little_link3| little_link4 | -0.013709 -0.0073962 0.024981   | 0 -0.15519 0 | -     | -     | -    | -   | -
 """
 
-# linker_hand.md §2.2 (LS linker_hand_l20_8_left.urdf; SB linker_hand_left_glb.urdf, robot l20_8_l).
+# Left L20_8 (LS linker_hand_l20_8_left.urdf; SB linker_hand_left_glb.urdf, robot l20_8_l).
 _L20_8_LEFT = """
 thumb_joint0  | fixed    | base_link   | thumb_link0  | -0.0025188 -0.0050821 0.052292  | 0 0 0 | 1 0 0 | -1.57 | 0    | 100 | 1
 thumb_joint1  | revolute | thumb_link0 | thumb_link1  | 0.024508 -0.00083332 -0.00845   | 0 0 0 | 0 0 1 | 0     | 1.57 | 100 | 1
@@ -139,7 +139,7 @@ little_joint3 | revolute | little_link2| little_link3 | 0.0084126 -0.0012 0.0306
 little_joint4 | tip      | little_link3| little_link4 | -0.013709 0.0063957 0.024981    | 0 0 0 | -     | -     | -    | -   | -
 """
 
-# linker_hand.md §3 (LS isaac_gym_urdf/l20/right): the L20's own axis, range and mimic per joint
+# Full L20 (LS isaac_gym_urdf/l20/right): the L20's own axis, range and mimic per joint
 # (origins are the L20_8's). Columns: joint | axis | lower | upper | mimic source | multiplier.
 _L20_RIGHT = """
 thumb_joint0  | 1 0 0  | -0.297 | 0.683 |              |
@@ -165,8 +165,9 @@ little_joint2 | 0 1 0  | 0      | 1.08  |              |
 little_joint3 | 0 1 0  | 0      | 1.15  | little_joint2 | 1.06399
 """
 
-# linker_hand.md §3 "Left differences": thumb_joint0 axis -x; thumb_joint1 +z [0.122, 1.78];
-# thumb_joint2/3/4 axis -x, [0, 0.87] / [0, 1.29] / [0, 1.29]; fingers as the right L20.
+# L20 left differences (LS isaac_gym_urdf/l20/left): thumb_joint0 axis -x; thumb_joint1 +z
+# [0.122, 1.78]; thumb_joint2/3/4 axis -x, [0, 0.87] / [0, 1.29] / [0, 1.29]; fingers as the
+# right L20.
 _L20_LEFT_OVERRIDES = {
     "thumb_joint0": ("-1 0 0", "-0.297", "0.683"),
     "thumb_joint1": ("0 0 1", "0.122", "1.78"),
@@ -175,7 +176,7 @@ _L20_LEFT_OVERRIDES = {
     "thumb_joint4": ("-1 0 0", "0", "1.29"),
 }
 
-# linker_hand.md §2.5 link inertials (LS = SB). Columns: link | mass | CoM xyz | ixx | iyy | izz |
+# Link inertials (LS = SB). Columns: link | mass | CoM xyz | ixx | iyy | izz |
 # ixy | ixz | iyz (inertia about the CoM, link axes).
 _INERTIALS_RIGHT = """
 base_link    | 0.123326285498226    | -0.0113061025809223 -0.0038055663763316 0.0873913681156815     | 0.000200721355311298 | 0.000118741818559205 | 0.000108127471443593 | 4.12865830580894E-07  | 9.96838692736699E-06  | -1.60977236510246E-06
@@ -579,16 +580,17 @@ def _hand_files() -> dict[str, str]:
             "thumb_joint2 and the four *_joint0 abductions fixed at 0, 15 active joints.\n"
             "     Fixed base at the palm link base_link (+z wrist to fingers, +x palm normal, "
             f"+y toward the {'thumb' if side == 'right' else 'little finger'}).\n"
-            "     Sources: linker_hand.md (LS linker-bot/linkerhand-sim @ ae543a2, SB "
-            "qiaoguanren/Signbot @ d677fd8). Collision/visual: estimated primitives (no meshes)."
+            "     Sources: LS linker-bot/linkerhand-sim @ ae543a2, SB "
+            "qiaoguanren/Signbot @ d677fd8. Collision/visual: estimated primitives (no meshes)."
         )
         files[f"linker_hand_{side}.urdf"] = standalone_urdf(xml, f"linker_hand_l20_8_{side}", header)
     xml, info = l20_hand("right", "", "", None, None, None, "base_link")
     header = (
         f"{gen}\n     LinkerBot Linker L20 right hand with its 5 mimic joints (thumb_joint4 = "
         "thumb_joint3; *_joint3 = 1.06399 x *_joint2): 16 independent DoF.\n"
-        "     Link names as the L20_8 files (capital Link). Sources: linker_hand.md section 3 "
-        "(LS isaac_gym_urdf/l20/right). Collision/visual: estimated primitives (no meshes)."
+        "     Link names as the L20_8 files (capital Link). Sources: LS "
+        "isaac_gym_urdf/l20/right (linkerhand-sim @ ae543a2). Collision/visual: estimated primitives "
+        "(no meshes)."
     )
     files["linker_hand_l20_right.urdf"] = standalone_urdf(xml, "linker_hand_l20_right", header)
     return files

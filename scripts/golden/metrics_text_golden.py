@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Generate (or check) extra golden text-metric values for signbot::metrics::text.
 
-    python metrics_text_golden.py --out   sdk/tests/fixtures/metrics/text_extra.json
-    python metrics_text_golden.py --check sdk/tests/fixtures/metrics/text_extra.json
+    python metrics_text_golden.py --out   sdk/metrics/tests/fixtures/metrics/text_extra.json
+    python metrics_text_golden.py --check sdk/metrics/tests/fixtures/metrics/text_extra.json
 
 The primary golden values are the research vectors (fixtures/metrics/metric_vectors.json); this
 script adds edge cases of the tokenizers (13a punctuation, digits, entities, dashes; zh with its

@@ -3,7 +3,7 @@
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use crate::controller::TickReport;
+use crate::report::TickReport;
 
 /// Where the base's reference point (the axle midpoint) should be.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

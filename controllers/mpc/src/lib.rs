@@ -36,16 +36,20 @@
 //! acceleration limit and [`fallback`](signbot::control::LowerBodyController::fallback) says
 //! why; the next tick tries again.
 
+#![warn(missing_docs)]
+
 mod config;
 mod controller;
 pub mod drive;
 mod error;
 mod goal;
 pub mod qp;
+mod report;
 pub mod solver;
 
 pub use config::{FeedForward, MpcConfig, MpcWeights, Workspace};
-pub use controller::{Mode, Outcome, TickReport, WheeledMpc};
+pub use controller::WheeledMpc;
+pub use report::{Mode, Outcome, TickReport};
 pub use drive::DiffDrive;
 pub use error::MpcError;
 pub use goal::{BaseGoal, HeadingGoal, MpcHandle, PositionGoal};

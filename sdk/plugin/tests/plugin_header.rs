@@ -1,10 +1,10 @@
-//! The committed C header `sdk/include/signbot_plugin.h` is what cbindgen makes of
-//! `sdk/src/plugin/abi.rs` with `sdk/cbindgen.toml`.
+//! The committed C header `sdk/plugin/include/signbot_plugin.h` is what cbindgen makes of
+//! `sdk/plugin/src/abi.rs` with `sdk/plugin/cbindgen.toml`.
 //!
 //! After changing the ABI, rewrite the header with
 //!
 //! ```text
-//! SIGNBOT_UPDATE_HEADER=1 cargo test -p signbot --test plugin_header
+//! SIGNBOT_UPDATE_HEADER=1 cargo test -p signbot-plugin --test plugin_header
 //! ```
 //!
 //! and commit it with the change.
@@ -30,7 +30,7 @@ fn abi_path() -> PathBuf {
 /// The header as cbindgen generates it now.
 fn generate() -> String {
     let config = cbindgen::Config::from_file(sdk_dir().join("cbindgen.toml"))
-        .unwrap_or_else(|e| panic!("sdk/cbindgen.toml: {e}"));
+        .unwrap_or_else(|e| panic!("sdk/plugin/cbindgen.toml: {e}"));
     let bindings = cbindgen::Builder::new()
         .with_config(config)
         .with_src(abi_path())
@@ -53,7 +53,7 @@ fn committed_header_matches_abi_rs() {
     }
     let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| {
         panic!(
-            "{}: {e}; generate it with `{UPDATE_ENV}=1 cargo test -p signbot --test plugin_header`",
+            "{}: {e}; generate it with `{UPDATE_ENV}=1 cargo test -p signbot-plugin --test plugin_header`",
             path.display()
         )
     });
@@ -64,9 +64,9 @@ fn committed_header_matches_abi_rs() {
             .position(|(a, b)| a != b)
             .unwrap_or_else(|| committed.lines().count().min(generated.lines().count()));
         panic!(
-            "{} is out of date with sdk/src/plugin/abi.rs (first difference at line {}:\n  \
+            "{} is out of date with sdk/plugin/src/abi.rs (first difference at line {}:\n  \
              committed: {:?}\n  generated: {:?});\nregenerate it with \
-             `{UPDATE_ENV}=1 cargo test -p signbot --test plugin_header` and commit it",
+             `{UPDATE_ENV}=1 cargo test -p signbot-plugin --test plugin_header` and commit it",
             path.display(),
             first + 1,
             committed.lines().nth(first).unwrap_or("<end of file>"),
@@ -109,7 +109,7 @@ fn header_has_every_abi_type_and_constant() {
     assert!(
         missing.is_empty(),
         "abi.rs items missing from the header (add the types to [export] include in \
-         sdk/cbindgen.toml): {missing:?}"
+         sdk/plugin/cbindgen.toml): {missing:?}"
     );
 }
 
