@@ -20,6 +20,7 @@ use std::fmt::Write as _;
 
 use nalgebra::{UnitQuaternion, Vector3};
 use signbot_core::model::{BodyMotion, Geometry, JointKind};
+use signbot_core::rotation::quat_from_xyzw;
 use signbot_core::sim::SimError;
 use signbot_core::spatial::Se3;
 
@@ -281,6 +282,8 @@ impl Writer<'_> {
 
 /// The MJCF of the robot in its environment, with the given mass properties and initial state
 /// (`q`, `v` checked, SDK conventions).
+// One MJCF document written top to bottom (options, defaults, body tree, actuators, initial state).
+#[allow(clippy::too_many_lines)]
 pub(crate) fn build(
     robot: &Robot,
     settings: &Settings,
@@ -362,7 +365,7 @@ pub(crate) fn build(
     let root_pose = if floating {
         Se3::from_translation_quaternion(
             Vector3::new(q[0], q[1], q[2]),
-            &UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5])),
+            &quat_from_xyzw(&[q[3], q[4], q[5], q[6]]),
         )
     } else {
         Se3::identity()
@@ -426,7 +429,7 @@ pub(crate) fn build(
     let mut qpos = Vec::new();
     let mut qvel = Vec::new();
     if floating {
-        let rot = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        let rot = quat_from_xyzw(&[q[3], q[4], q[5], q[6]]);
         let v_world = rot * Vector3::new(v[0], v[1], v[2]);
         qpos.extend_from_slice(&[q[0], q[1], q[2], q[6], q[3], q[4], q[5]]);
         qvel.extend_from_slice(&[v_world.x, v_world.y, v_world.z, v[3], v[4], v[5]]);

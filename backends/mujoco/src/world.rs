@@ -10,6 +10,7 @@ use mujoco_rs::mujoco_c;
 use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel, MjtLogLevel, MjtObjBase};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use signbot_core::model::RobotModel;
+use signbot_core::rotation::quat_from_xyzw;
 use signbot_core::sim::{
     check_input, check_link_poses, normalized_configuration, Command, CommandBuffer,
     DynamicsParams, Imu, Pose, RobotState, SimError, World, WorldDims, WorldSpec,
@@ -372,7 +373,7 @@ impl MujocoWorld {
         {
             let qvel = self.data.qvel_mut();
             if let Some((_, va)) = layout.free {
-                let rot = UnitQuaternion::new_normalize(Quaternion::new(q[6], q[3], q[4], q[5]));
+                let rot = quat_from_xyzw(&[q[3], q[4], q[5], q[6]]);
                 let v_world = rot * Vector3::new(v[0], v[1], v[2]);
                 qvel[va..va + 6]
                     .copy_from_slice(&[v_world.x, v_world.y, v_world.z, v[3], v[4], v[5]]);

@@ -1,11 +1,12 @@
-//! Sampling a [`RobotReference`] at control time (SignBot's motion-library rule, rl.md §2).
+//! Sampling a [`RobotReference`] at control time (SignBot's motion-library rule, from ASE's
+//! `motion_lib.py`).
 
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::ControlError;
 use signbot_core::embodiment::EmbodimentSpec;
 use signbot_core::motion::RobotReference;
-use signbot_core::rotation::{quat_from_xyzw, roll_pitch_yaw};
+use signbot_core::rotation::{quat_from_xyzw, quat_to_xyzw, roll_pitch_yaw};
 
 /// The reference at one instant.
 #[derive(Debug, Clone, PartialEq)]
@@ -211,7 +212,7 @@ impl ReferenceSampler {
         };
         let (qa, qb) = (quat(i0), quat(i1));
         let q = qa.try_slerp(&qb, blend, 1e-9).unwrap_or(qa);
-        out.root_orientation_xyzw = [q.i, q.j, q.k, q.w];
+        out.root_orientation_xyzw = quat_to_xyzw(&q);
     }
 }
 
@@ -222,10 +223,10 @@ mod tests {
     #[test]
     fn roll_pitch_yaw_of_a_pure_yaw() {
         let q = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.7);
-        let rpy = roll_pitch_yaw(&[q.i, q.j, q.k, q.w]);
+        let rpy = roll_pitch_yaw(&quat_to_xyzw(&q));
         assert!((rpy[2] - 0.7).abs() < 1e-12 && rpy[0].abs() < 1e-12 && rpy[1].abs() < 1e-12);
         let q = UnitQuaternion::from_euler_angles(0.2, -0.3, 1.1);
-        let rpy = roll_pitch_yaw(&[q.i, q.j, q.k, q.w]);
+        let rpy = roll_pitch_yaw(&quat_to_xyzw(&q));
         for (a, b) in rpy.iter().zip([0.2, -0.3, 1.1]) {
             assert!((a - b).abs() < 1e-12, "{rpy:?}");
         }

@@ -1,8 +1,9 @@
 //! The robot reference: what the controllers track (the paper's imitation goal o^y).
 
-use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
+use nalgebra::Matrix3;
 
 use super::skeleton::rotation_to_vector;
+use crate::rotation::quat_from_xyzw;
 
 /// How [`RobotReference::with_finite_difference_velocities`] differentiates the positions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -114,7 +115,7 @@ impl RobotReference {
         let orientation = |f: usize| &self.root_orientation_xyzw[4 * f..4 * f + 4];
         let rotation = |f: usize| -> Matrix3<f64> {
             let o = orientation(f);
-            UnitQuaternion::from_quaternion(Quaternion::new(o[3], o[0], o[1], o[2]))
+            quat_from_xyzw(&[o[0], o[1], o[2], o[3]])
                 .to_rotation_matrix()
                 .into_inner()
         };
@@ -200,7 +201,7 @@ mod tests {
     /// Three frames at 10 fps: a joint at t², the root moving along x at 1 m/s and turning
     /// about z at 0.5 rad/s.
     fn moving() -> RobotReference {
-        let yaw = |f: f64| UnitQuaternion::from_euler_angles(0.0, 0.0, 0.05 * f).coords;
+        let yaw = |f: f64| nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 0.05 * f).coords;
         RobotReference {
             embodiment: "test".into(),
             fps: 10.0,
