@@ -17,7 +17,7 @@ use crate::drive::{DiffDrive, LEFT, RIGHT};
 use crate::goal::{BaseGoal, HeadingGoal, MpcHandle, PositionGoal, Shared};
 use crate::report::{Mode, Outcome, TickReport};
 use crate::qp::{self, Layout, QpData, QpInput, Stage, StepModel, NS, NU};
-use crate::solver::{QpSolver, SolveInfo};
+use crate::solver::QpSolver;
 use crate::{MpcError, NAME};
 
 /// Model predictive control of a differential-drive base (the wheeled W1's lower body).
