@@ -3,6 +3,8 @@
 //! motion → text). Each part implements one of the SDK's traits in `signbot::cerebral` and can be
 //! replaced alone; `plugin/` ships the default set through the plugin ABI.
 
+#![warn(missing_docs)]
+
 pub mod error;
 pub mod generate;
 pub mod gloss;

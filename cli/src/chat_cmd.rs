@@ -2,7 +2,7 @@
 //! translate → respond → generate signs → retarget → perform on an embodiment in a simulator —
 //! printing each stage.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use signbot::cerebral::{Cerebral, Speaker, Utterance};
 use signbot::control::episode::{EpisodeConfig, EpisodeRunner};
@@ -15,23 +15,43 @@ use signbot::sim::WorldSpec;
 use crate::{backends, embodiment_cmd, files, run_cmd};
 
 /// What `chat` was asked to do.
-#[derive(Debug)]
-pub(crate) struct ChatArgs<'a> {
-    pub(crate) embodiment: &'a str,
-    pub(crate) backend: &'a str,
-    pub(crate) text: Option<&'a str>,
-    pub(crate) motion: Option<&'a Path>,
-    pub(crate) responder: &'a str,
-    pub(crate) cerebral: Option<&'a Path>,
-    pub(crate) policy: Option<&'a Path>,
-    pub(crate) out: &'a Path,
+#[derive(Debug, clap::Args)]
+pub(crate) struct ChatArgs {
+    /// Embodiment: a built-in name (h1, w1, ...) or a manifest file.
+    #[arg(long, default_value = "h1")]
+    pub(crate) embodiment: String,
+    #[command(flatten)]
+    pub(crate) backend: crate::BackendArg,
+    /// The user's turn as text, e.g. "hello, what do you want to buy?".
+    #[arg(long, conflicts_with = "motion")]
+    pub(crate) text: Option<String>,
+    /// The user's turn as a sign-motion file (an SMPL-X clip), translated first.
+    #[arg(long, value_name = "PATH")]
+    pub(crate) motion: Option<PathBuf>,
+    /// The responder: cashier (offline, the paper's supermarket scenario), chat (an
+    /// OpenAI-compatible LLM from SIGNBOT_LLM_BASE_URL / SIGNBOT_LLM_MODEL /
+    /// SIGNBOT_LLM_API_KEY; DeepSeek-Chat by default), env (SIGNBOT_RESPONDER decides).
+    #[arg(long, default_value = "cashier")]
+    pub(crate) responder: String,
+    /// A cerebral plugin library to use instead of the built-in stack.
+    #[arg(long, value_name = "PATH")]
+    pub(crate) cerebral: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) policy: crate::PolicyArg,
+    /// Output directory for the reply's clip, reference, metrics and trajectory.
+    #[arg(long, value_name = "DIR", default_value = "signbot-chat")]
+    pub(crate) out: PathBuf,
+    /// Seed of the episode (pushes, noise).
+    #[arg(long, default_value_t = 123)]
     pub(crate) seed: u64,
+    /// Print a JSON summary on stdout instead of the stages.
+    #[arg(long)]
     pub(crate) json: bool,
 }
 
-fn stack(args: &ChatArgs<'_>) -> Result<(Cerebral, String), String> {
+fn stack(args: &ChatArgs) -> Result<(Cerebral, String), String> {
     let config = serde_json::json!({ "responder": args.responder });
-    match args.cerebral {
+    match &args.cerebral {
         Some(path) => {
             let plugin = Plugin::load(path).map_err(|e| e.to_string())?;
             let c = plugin.cerebral(&config).map_err(|e| e.to_string())?;
@@ -43,18 +63,18 @@ fn stack(args: &ChatArgs<'_>) -> Result<(Cerebral, String), String> {
     }
 }
 
-pub(crate) fn run(args: &ChatArgs<'_>, plugins: &[PathBuf]) -> Result<(), String> {
-    let spec = embodiment_cmd::load(plugins, args.embodiment)?;
-    let backend = backends::resolve(args.backend, plugins)?;
+pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
+    let backend = backends::resolve(&args.backend.name, plugins)?;
     let (mut cerebral, source) = stack(args)?;
     let say = |stage: &str, text: &str| {
         if !args.json {
-            println!("[{stage}] {text}");
+            stdoutln!("[{stage}] {text}");
         }
     };
     say("cerebral", &source);
     // 1. What the user said.
-    let user = match (args.text, args.motion) {
+    let user = match (args.text.as_deref(), args.motion.as_deref()) {
         (Some(t), None) => {
             say("user (text)", t);
             t.to_owned()
@@ -115,7 +135,7 @@ pub(crate) fn run(args: &ChatArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
             spec.name()
         ),
     );
-    std::fs::create_dir_all(args.out)
+    std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     write_clip(args.out.join("reply_clip.json"), &clip, NativeFormat::Json)
         .map_err(|e| e.to_string())?;
@@ -127,11 +147,10 @@ pub(crate) fn run(args: &ChatArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
     .map_err(|e| e.to_string())?;
     // 5. Perform.
     let sampler = ReferenceSampler::for_embodiment(reference, &spec).map_err(|e| e.to_string())?;
-    let choice = run_cmd::default_lower(&spec, args.policy);
-    let lower = run_cmd::lower_body(choice, &spec, args.policy)?;
+    let lower = run_cmd::lower_body(None, &spec, args.policy.given())?;
     let mut controller =
         DecoupledController::with_reference_tracker(&spec, lower).map_err(|e| e.to_string())?;
-    let mut config = EpisodeConfig::for_embodiment(&spec);
+    let mut config = EpisodeConfig::for_embodiment(&spec).map_err(|e| e.to_string())?;
     config.seed = args.seed;
     let mut world = backend
         .create_world(&WorldSpec::for_embodiment(&spec).with_seed(args.seed))
@@ -150,7 +169,7 @@ pub(crate) fn run(args: &ChatArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
             &args.out.join("trajectory.json"),
             &serde_json::to_string_pretty(t).expect("serializes"),
         )?;
-        pictures = run_cmd::pictures(&spec, t, args.out)?;
+        pictures = run_cmd::pictures(&spec, t, &args.out)?;
     }
     let m = &r.metrics;
     say(
@@ -175,7 +194,7 @@ pub(crate) fn run(args: &ChatArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
         ),
     );
     if args.json {
-        println!(
+        stdoutln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "cerebral": source, "user": user, "reply": reply,

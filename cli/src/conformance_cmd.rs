@@ -9,15 +9,41 @@ use signbot_conformance::{
 
 use crate::{backends, embodiment_cmd};
 
+/// What `conformance` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct ConformanceArgs {
+    /// A backend: a built-in name (reference, rapier, mujoco), a plugin's name, or a plugin
+    /// library's path; repeatable.
+    #[arg(long = "backend", value_name = "BACKEND", required = true)]
+    pub(crate) backends: Vec<String>,
+    /// Also run the per-robot cases for this embodiment (a name or a manifest); repeatable.
+    #[arg(long = "embodiment", value_name = "EMBODIMENT")]
+    pub(crate) embodiments: Vec<String>,
+    /// Write every backend's report as one JSON document to FILE; `-` prints it on stdout
+    /// instead of the text report.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) json: Option<PathBuf>,
+    /// Write a markdown table comparing the backends case by case to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) markdown: Option<PathBuf>,
+}
+
+/// What the hidden `conformance-worker` (one backend, in a child process) was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct WorkerArgs {
+    /// The backend to run the suite on.
+    #[arg(long)]
+    pub(crate) backend: String,
+    /// The embodiments whose per-robot cases to run.
+    #[arg(long = "embodiment")]
+    pub(crate) embodiments: Vec<String>,
+}
+
 /// Runs the suite for one backend in this process and prints its report as JSON (the child side).
-pub(crate) fn worker(
-    backend: &str,
-    embodiments: &[String],
-    plugins: &[PathBuf],
-) -> Result<(), String> {
-    let b = backends::resolve(backend, plugins)?;
+pub(crate) fn worker(args: &WorkerArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let b = backends::resolve(&args.backend, plugins)?;
     let mut cases = run_physics_cases(b.as_ref());
-    for e in embodiments {
+    for e in &args.embodiments {
         let spec = embodiment_cmd::load(plugins, e)?;
         cases.extend(run_embodiment_cases(b.as_ref(), &spec));
     }
@@ -25,7 +51,7 @@ pub(crate) fn worker(
         backend: b.name().to_owned(),
         cases,
     };
-    println!(
+    stdoutln!(
         "{}",
         serde_json::to_string(&report).map_err(|e| e.to_string())?
     );
@@ -88,14 +114,14 @@ fn run_child(backend: &str, embodiments: &[String], plugins: &[PathBuf]) -> Repo
 }
 
 fn print_report(report: &Report) {
-    println!("backend {}", report.backend);
+    stdoutln!("backend {}", report.backend);
     for c in &report.cases {
         let measured = match (c.measured, &c.error) {
             (Some(m), _) => signbot_conformance::fmt_num(m),
             (None, Some(e)) => format!("error: {e}"),
             (None, None) => "-".into(),
         };
-        println!(
+        stdoutln!(
             "  {} {:<44} {:>14} {:<5} (reference {})",
             if c.passed { "pass" } else { "FAIL" },
             c.name,
@@ -105,20 +131,16 @@ fn print_report(report: &Report) {
         );
     }
     let failed = report.cases.iter().filter(|c| !c.passed).count();
-    println!(
+    stdoutln!(
         "  {} of {} cases passed\n",
         report.cases.len() - failed,
         report.cases.len()
     );
 }
 
-pub(crate) fn run(
-    backends: &[String],
-    embodiments: &[String],
-    json: Option<&Path>,
-    markdown: Option<&Path>,
-    plugins: &[PathBuf],
-) -> Result<(), String> {
+pub(crate) fn run(args: &ConformanceArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let (backends, embodiments) = (&args.backends, &args.embodiments);
+    let (json, markdown) = (args.json.as_deref(), args.markdown.as_deref());
     // `--json -`: the JSON document is the only thing on stdout.
     let json_to_stdout = json.is_some_and(|p| p == Path::new("-"));
     let bar = crate::progress_bar(
@@ -145,7 +167,7 @@ pub(crate) fn run(
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?;
         if json_to_stdout {
-            println!("{text}");
+            stdoutln!("{text}");
         } else {
             crate::files::write_atomically(path, &text)?;
         }

@@ -8,6 +8,92 @@ use signbot::model::{BaseJoint, RobotModel};
 
 use crate::builtin;
 
+const EMBODIMENT_CHECK_EXAMPLES: &str = "\
+Examples:
+  signbot embodiment check h1
+  signbot embodiment check my_robot/my_robot.toml
+  signbot embodiment check w1 --json
+
+A manifest with problems lists all of them at once and exits non-zero.";
+
+const EMBODIMENT_NEW_EXAMPLES: &str = "\
+Examples:
+  signbot embodiment new --urdf my_robot.urdf --out my_robot/
+  signbot embodiment new --urdf hand.urdf --out my_hand/ --name my_hand --fixed-base
+  signbot embodiment check my_robot/my_robot.toml      # next: validate it";
+
+/// The `embodiment` subcommands.
+#[derive(Debug, clap::Subcommand)]
+pub(crate) enum EmbodimentCommand {
+    /// List the built-in embodiments (and those of plugins).
+    #[command(
+        after_help = "Examples:\n  signbot embodiment list\n  signbot embodiment list --json"
+    )]
+    List(ListArgs),
+    /// Validate a robot (a built-in name or a manifest) and summarize it.
+    ///
+    /// Lists every problem of a manifest at once; for a valid one prints the DoF per group, the
+    /// total mass, the standing height and the centre of mass at the default pose.
+    #[command(after_help = EMBODIMENT_CHECK_EXAMPLES)]
+    Check(CheckArgs),
+    /// Start a manifest for your robot from its URDF.
+    ///
+    /// Writes `<name>.toml` with joint groups guessed from the joint names and TODOs for what
+    /// only you know (gains, default pose, keypoints); fill them in, then run
+    /// `signbot embodiment check` on it.
+    #[command(after_help = EMBODIMENT_NEW_EXAMPLES)]
+    New(NewArgs),
+}
+
+/// What `embodiment list` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct ListArgs {
+    /// Print JSON on stdout instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// What `embodiment check` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct CheckArgs {
+    /// A built-in name (see `signbot embodiment list`) or the path of a manifest (.toml).
+    pub(crate) embodiment: String,
+    /// Print JSON on stdout instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// What `embodiment new` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct NewArgs {
+    /// The robot's URDF.
+    #[arg(long, value_name = "PATH")]
+    pub(crate) urdf: PathBuf,
+    /// Directory to write `<name>.toml` into (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+    /// Embodiment name (default: the URDF's robot name).
+    #[arg(long)]
+    pub(crate) name: Option<String>,
+    /// The robot is bolted to the world (a hand, an arm) instead of free-floating.
+    #[arg(long)]
+    pub(crate) fixed_base: bool,
+    /// Overwrite an existing manifest.
+    #[arg(long)]
+    pub(crate) force: bool,
+    /// Print what was written as JSON on stdout.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+pub(crate) fn run(command: &EmbodimentCommand, plugins: &[PathBuf]) -> Result<(), String> {
+    match command {
+        EmbodimentCommand::List(args) => list(plugins, args),
+        EmbodimentCommand::Check(args) => check(plugins, args),
+        EmbodimentCommand::New(args) => new(args),
+    }
+}
+
 /// Embodiments from plugins (`--plugin`, SIGNBOT_PLUGIN_PATH), skipping names already built in.
 fn plugin_embodiments(explicit: &[PathBuf]) -> Vec<(String, EmbodimentSpec)> {
     let found = signbot::plugin::discover(explicit);
@@ -29,14 +115,14 @@ fn plugin_embodiments(explicit: &[PathBuf]) -> Vec<(String, EmbodimentSpec)> {
     out
 }
 
-pub(crate) fn list(plugins: &[PathBuf], json: bool) -> Result<(), String> {
+fn list(plugins: &[PathBuf], args: &ListArgs) -> Result<(), String> {
     let mut rows = Vec::new();
     for b in builtin::ALL {
         let spec = (b.load)().map_err(|e| format!("built-in embodiment '{}': {e}", b.name))?;
         rows.push((b.name.to_owned(), spec));
     }
     rows.extend(plugin_embodiments(plugins));
-    if json {
+    if args.json {
         let list: Vec<_> = rows
             .iter()
             .map(|(name, spec)| {
@@ -49,15 +135,17 @@ pub(crate) fn list(plugins: &[PathBuf], json: bool) -> Result<(), String> {
                 })
             })
             .collect();
-        println!("{}", pretty(&serde_json::Value::Array(list)));
+        stdoutln!("{}", pretty(&serde_json::Value::Array(list)));
         return Ok(());
     }
-    println!(
+    stdoutln!(
         "{:<18} {:>4}  {:<11} description",
-        "name", "dof", "lower body"
+        "name",
+        "dof",
+        "lower body"
     );
     for (name, spec) in &rows {
-        println!(
+        stdoutln!(
             "{name:<18} {:>4}  {:<11} {}",
             spec.model().dof(),
             spec.lower_body().key(),
@@ -88,13 +176,13 @@ pub(crate) fn load(plugins: &[PathBuf], target: &str) -> Result<EmbodimentSpec, 
     ))
 }
 
-pub(crate) fn check(plugins: &[PathBuf], target: &str, json: bool) -> Result<(), String> {
-    let spec = load(plugins, target)?;
+fn check(plugins: &[PathBuf], args: &CheckArgs) -> Result<(), String> {
+    let spec = load(plugins, &args.embodiment)?;
     let s = spec.summary();
-    if json {
-        println!("{}", pretty(&summary_json(&spec, &s)));
+    if args.json {
+        stdoutln!("{}", pretty(&summary_json(&spec, &s)));
     } else {
-        print!("{}", summary_table(&spec, &s));
+        stdout!("{}", summary_table(&spec, &s));
     }
     Ok(())
 }
@@ -211,25 +299,19 @@ fn summary_table(spec: &EmbodimentSpec, s: &EmbodimentSummary) -> String {
     out
 }
 
-pub(crate) fn new(
-    urdf: &Path,
-    out_dir: &Path,
-    name: Option<&str>,
-    fixed_base: bool,
-    force: bool,
-    json: bool,
-) -> Result<(), String> {
-    let base = if fixed_base {
+fn new(args: &NewArgs) -> Result<(), String> {
+    let (urdf, out_dir) = (args.urdf.as_path(), args.out.as_path());
+    let base = if args.fixed_base {
         BaseJoint::Fixed
     } else {
         BaseJoint::Floating
     };
     let model = RobotModel::from_urdf_file(urdf, base).map_err(|e| e.to_string())?;
-    let name = name.unwrap_or(model.name()).to_owned();
+    let name = args.name.as_deref().unwrap_or(model.name()).to_owned();
     std::fs::create_dir_all(out_dir)
         .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
     let target = out_dir.join(format!("{name}.toml"));
-    if target.exists() && !force {
+    if target.exists() && !args.force {
         return Err(format!(
             "{} exists; pass --force to overwrite it",
             target.display()
@@ -242,8 +324,8 @@ pub(crate) fn new(
         "fill in its TODOs and run `signbot embodiment check {}`",
         target.display()
     );
-    if json {
-        println!(
+    if args.json {
+        stdoutln!(
             "{}",
             pretty(&serde_json::json!({
                 "manifest": target.display().to_string(),
@@ -256,8 +338,8 @@ pub(crate) fn new(
             }))
         );
     } else {
-        println!("wrote {}", target.display());
-        println!("next: {next}");
+        stdoutln!("wrote {}", target.display());
+        stdoutln!("next: {next}");
     }
     Ok(())
 }

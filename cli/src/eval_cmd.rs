@@ -13,7 +13,7 @@ use signbot::cerebral::Generator;
 use signbot::control::episode::{
     EpisodeConfig, EpisodeReport, EpisodeRunner, MetricsSummary, StartPose,
 };
-use signbot::control::randomize::Pushes;
+use signbot::control::randomize::{Pushes, Randomization};
 use signbot::control::{
     AnkleBalance, DecoupledController, LowerBodyController, PdStand, ReferenceSampler, WholeBodyPd,
 };
@@ -57,16 +57,33 @@ impl Method {
 }
 
 /// What `eval` was asked to do.
-#[derive(Debug)]
-pub(crate) struct EvalArgs<'a> {
-    pub(crate) embodiment: &'a str,
-    pub(crate) backends: &'a [String],
-    pub(crate) policy: Option<&'a Path>,
-    pub(crate) out: &'a Path,
-    pub(crate) seeds: &'a [u64],
+#[derive(Debug, clap::Args)]
+pub(crate) struct EvalArgs {
+    /// Embodiment: a built-in name or a manifest file (legged, with a trained policy).
+    #[arg(long, default_value = "h1")]
+    pub(crate) embodiment: String,
+    /// A backend to evaluate on; repeatable.
+    #[arg(long = "backend", value_name = "BACKEND", default_values_t = ["rapier".to_string(), "mujoco".to_string()])]
+    pub(crate) backends: Vec<String>,
+    #[command(flatten)]
+    pub(crate) policy: crate::PolicyArg,
+    /// Output directory for table.md and results.json.
+    #[arg(long, value_name = "DIR", default_value = "signbot-eval")]
+    pub(crate) out: PathBuf,
+    /// A seed (the paper's: 123, 321, 1); repeatable.
+    #[arg(long = "seed", default_values_t = signbot::control::episode::EVALUATION_SEEDS)]
+    pub(crate) seeds: Vec<u64>,
+    /// How many of the built-in sentences (two per difficulty, easy first; at most 6).
+    #[arg(long, default_value_t = 6)]
     pub(crate) sentences: usize,
+    /// Evaluate without SignBot's pushes.
+    #[arg(long)]
     pub(crate) no_pushes: bool,
+    /// With SignBot's domain randomization (friction, masses, gains, gravity), drawn per seed.
+    #[arg(long)]
     pub(crate) randomize: bool,
+    /// Print the table's rows as a JSON array on stdout (results.json holds everything).
+    #[arg(long)]
     pub(crate) json: bool,
 }
 
@@ -118,7 +135,7 @@ fn episode(
     policy: &Path,
     sampler: &ReferenceSampler,
     seed: u64,
-    args: &EvalArgs<'_>,
+    args: &EvalArgs,
 ) -> Result<EpisodeReport, String> {
     let mut controller =
         DecoupledController::with_reference_tracker(spec, lower_body(method, spec, policy)?)
@@ -128,7 +145,7 @@ fn episode(
     // ln(10)/0.7 rad; the lexicon-signed references have stretches no arm can follow (forearm
     // rolls that wrap by 2π between frames), so that limit would score the reference rather than
     // the controller: the tracking error is reported in E_dof instead.
-    let mut config = EpisodeConfig::for_embodiment(spec);
+    let mut config = EpisodeConfig::for_embodiment(spec).map_err(|e| e.to_string())?;
     config.seed = seed;
     config.record_trajectory = false;
     config.start = StartPose::Reference;
@@ -136,7 +153,8 @@ fn episode(
         config.pushes = Some(Pushes::signbot());
     }
     if args.randomize {
-        config.randomization = Some(signbot::control::randomize::Randomization::signbot_h1());
+        config.randomization =
+            Some(Randomization::for_embodiment(spec).map_err(|e| e.to_string())?);
     }
     let mut world = backend
         .create_world(&WorldSpec::for_embodiment(spec).with_seed(seed))
@@ -147,9 +165,9 @@ fn episode(
         .map_err(|e| e.to_string())
 }
 
-pub(crate) fn run(args: &EvalArgs<'_>, plugins: &[PathBuf]) -> Result<(), String> {
-    let spec = embodiment_cmd::load(plugins, args.embodiment)?;
-    let policy = run_cmd::policy_dir(args.policy, &spec);
+pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
+    let policy = run_cmd::required_policy_dir(args.policy.given(), &spec)?;
     // Check the policy before the long part.
     run_cmd::load_lower_body(&policy, &spec)?;
     let backends: Vec<Box<dyn PhysicsBackend>> = args
@@ -173,7 +191,7 @@ pub(crate) fn run(args: &EvalArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
     for b in 0..backends.len() {
         for &m in &methods {
             for s in 0..samplers.len() {
-                for &seed in args.seeds {
+                for &seed in &args.seeds {
                     jobs.push((b, m, s, seed));
                 }
             }
@@ -222,7 +240,7 @@ pub(crate) fn run(args: &EvalArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
             }
         }
     }
-    std::fs::create_dir_all(args.out)
+    std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let episodes: Vec<&EpisodeReport> = results.iter().map(|r| &r.2).collect();
     let json = serde_json::json!({
@@ -242,13 +260,13 @@ pub(crate) fn run(args: &EvalArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
     let table = markdown(&spec, &rows, args, count);
     files::write_atomically(&args.out.join("table.md"), &table)?;
     if args.json {
-        println!(
+        stdoutln!(
             "{}",
             serde_json::to_string_pretty(&json["rows"]).expect("serializes")
         );
     } else {
-        print!("{table}");
-        println!(
+        stdout!("{table}");
+        stdoutln!(
             "\nwrote {} and {}",
             args.out.join("table.md").display(),
             args.out.join("results.json").display()
@@ -257,7 +275,7 @@ pub(crate) fn run(args: &EvalArgs<'_>, plugins: &[PathBuf]) -> Result<(), String
     Ok(())
 }
 
-fn markdown(spec: &EmbodimentSpec, rows: &[Row], args: &EvalArgs<'_>, sentences: usize) -> String {
+fn markdown(spec: &EmbodimentSpec, rows: &[Row], args: &EvalArgs, sentences: usize) -> String {
     let pm = |m: &signbot::control::episode::MeanStd| {
         let decimals = significant_decimals(m.mean, 3);
         format!("{:.*} ± {:.*}", decimals, m.mean, decimals, m.std)

@@ -30,65 +30,77 @@ pub(crate) enum MetricsCommand {
     /// raw_corpus_bleu + tf_seq2seq ROUGE-L, beta = P/R), signjoey (the same BLEU + coco ROUGE-L,
     /// beta = 1.2), slrt (sacrebleu 1.4.2 corpus_bleu, 13a, exp + PyPI rouge 1.0.1). Numbers from
     /// different conventions are not comparable.
-    Text {
-        /// Text file of hypotheses (system output), one sentence per line.
-        #[arg(long)]
-        hyp: PathBuf,
-        /// Text file of references, one sentence per line.
-        #[arg(long = "ref", value_name = "REF")]
-        reference: PathBuf,
-        /// The convention: sacrebleu, soke, signjoey or slrt.
-        #[arg(long, default_value = "sacrebleu")]
-        convention: TextConvention,
-        /// Override the convention's BLEU: sacrebleu, sacrebleu-zh, signjoey, slrt.
-        #[arg(long)]
-        bleu: Option<BleuConvention>,
-        /// Override the convention's ROUGE-L: rouge-score, tf-seq2seq, coco, pltrdy,
-        /// f1-whitespace.
-        #[arg(long)]
-        rouge: Option<RougeConvention>,
-        /// Character level: score the non-space characters, joined by single spaces (Chinese).
-        #[arg(long)]
-        char_level: bool,
-        /// Print JSON on stdout instead of a table.
-        #[arg(long)]
-        json: bool,
-    },
+    Text(TextArgs),
     /// DTW-JPE and DTW-PA-JPE of a generated motion against a reference motion.
     ///
     /// SOKE's definitions (per-frame translation or Procrustes alignment, DTW path cost
     /// accumulated in metres) between a predicted and a reference motion: two SMPL-X clips (any format `signbot retarget` reads; body on SOKE's joints neck,
     /// shoulders, elbows, wrists; each hand on its 21 keypoints) or two robot references of the
     /// same embodiment (all keypoints).
-    Motion {
-        /// The predicted (generated) motion: an SMPL-X clip or a robot reference.
-        #[arg(long)]
-        pred: PathBuf,
-        /// The reference (ground-truth) motion, of the same kind as --pred.
-        #[arg(long = "ref", value_name = "REF")]
-        reference: PathBuf,
-        /// Frame rate of a SOKE folder of per-frame pickles (they carry none).
-        #[arg(long)]
-        soke_fps: Option<f64>,
-        /// The SMPL-X mean hand poses, a JSON file {"hands_meanl": [45 numbers], "hands_meanr":
-        /// [45 numbers]} taken from your SMPL-X model file; needed for the hands of clips whose
-        /// hand poses are offsets from the mean hand (SignAvatars, SOKE).
-        #[arg(long, value_name = "JSON")]
-        hands_mean: Option<PathBuf>,
-        /// Use the clips' root orientation, translation and lower body as given (default: zeroed
-        /// as SOKE's decoder does, so only the upper body enters).
-        #[arg(long)]
-        full_body: bool,
-        /// Print JSON on stdout instead of a table.
-        #[arg(long)]
-        json: bool,
-    },
+    Motion(MotionArgs),
     /// List the text conventions (sacrebleu, soke, signjoey, slrt) and what each computes.
-    Conventions {
-        /// Print JSON on stdout instead of a table.
-        #[arg(long)]
-        json: bool,
-    },
+    Conventions(ConventionsArgs),
+}
+
+/// What `metrics text` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct TextArgs {
+    /// Text file of hypotheses (system output), one sentence per line.
+    #[arg(long)]
+    pub(crate) hyp: PathBuf,
+    /// Text file of references, one sentence per line.
+    #[arg(long = "ref", value_name = "REF")]
+    pub(crate) reference: PathBuf,
+    /// The convention: sacrebleu, soke, signjoey or slrt.
+    #[arg(long, default_value = "sacrebleu")]
+    pub(crate) convention: TextConvention,
+    /// Override the convention's BLEU: sacrebleu, sacrebleu-zh, signjoey, slrt.
+    #[arg(long)]
+    pub(crate) bleu: Option<BleuConvention>,
+    /// Override the convention's ROUGE-L: rouge-score, tf-seq2seq, coco, pltrdy,
+    /// f1-whitespace.
+    #[arg(long)]
+    pub(crate) rouge: Option<RougeConvention>,
+    /// Character level: score the non-space characters, joined by single spaces (Chinese).
+    #[arg(long)]
+    pub(crate) char_level: bool,
+    /// Print JSON on stdout instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// What `metrics motion` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct MotionArgs {
+    /// The predicted (generated) motion: an SMPL-X clip or a robot reference.
+    #[arg(long)]
+    pub(crate) pred: PathBuf,
+    /// The reference (ground-truth) motion, of the same kind as --pred.
+    #[arg(long = "ref", value_name = "REF")]
+    pub(crate) reference: PathBuf,
+    /// Frame rate of a SOKE folder of per-frame pickles (they carry none).
+    #[arg(long)]
+    pub(crate) soke_fps: Option<f64>,
+    /// The SMPL-X mean hand poses, a JSON file {"hands_meanl": [45 numbers], "hands_meanr":
+    /// [45 numbers]} taken from your SMPL-X model file; needed for the hands of clips whose
+    /// hand poses are offsets from the mean hand (SignAvatars, SOKE).
+    #[arg(long, value_name = "JSON")]
+    pub(crate) hands_mean: Option<PathBuf>,
+    /// Use the clips' root orientation, translation and lower body as given (default: zeroed
+    /// as SOKE's decoder does, so only the upper body enters).
+    #[arg(long)]
+    pub(crate) full_body: bool,
+    /// Print JSON on stdout instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// What `metrics conventions` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct ConventionsArgs {
+    /// Print JSON on stdout instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
 }
 
 /// `writeln!` into a `String` (which cannot fail).
@@ -99,45 +111,18 @@ macro_rules! outln {
     }};
 }
 
-pub(crate) fn run(command: MetricsCommand) -> Result<(), String> {
+pub(crate) fn run(command: &MetricsCommand) -> Result<(), String> {
     match command {
-        MetricsCommand::Text {
-            hyp,
-            reference,
-            convention,
-            bleu,
-            rouge,
-            char_level,
-            json,
-        } => text(&hyp, &reference, convention, bleu, rouge, char_level, json),
-        MetricsCommand::Motion {
-            pred,
-            reference,
-            soke_fps,
-            hands_mean,
-            full_body,
-            json,
-        } => motion(
-            &pred,
-            &reference,
-            soke_fps,
-            hands_mean.as_deref(),
-            full_body,
-            json,
-        ),
-        MetricsCommand::Conventions { json } => conventions(json),
+        MetricsCommand::Text(args) => text(args),
+        MetricsCommand::Motion(args) => motion(args),
+        MetricsCommand::Conventions(args) => conventions(args.json),
     }
 }
 
-/// Writes the report to stdout; a closed pipe (`| head`) ends the output quietly.
+/// Writes the report to stdout (a closed pipe, `| head`, is no error: see `write_stdout`).
 fn emit(text: &str) -> Result<(), String> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(e) => Err(format!("cannot write the report: {e}")),
-    }
+    stdout!("{text}");
+    Ok(())
 }
 
 fn json_text(value: &Value) -> String {
@@ -164,15 +149,8 @@ fn read_lines(path: &Path, flag: &str) -> Result<Vec<String>, String> {
     Ok(lines)
 }
 
-fn text(
-    hyp_path: &Path,
-    ref_path: &Path,
-    convention: TextConvention,
-    bleu: Option<BleuConvention>,
-    rouge: Option<RougeConvention>,
-    char_level: bool,
-    json: bool,
-) -> Result<(), String> {
+fn text(args: &TextArgs) -> Result<(), String> {
+    let (hyp_path, ref_path, convention) = (&args.hyp, &args.reference, args.convention);
     let hyps = read_lines(hyp_path, "--hyp")?;
     let refs = read_lines(ref_path, "--ref")?;
     if hyps.len() != refs.len() {
@@ -184,13 +162,13 @@ fn text(
             refs.len()
         ));
     }
-    let level = if char_level {
+    let level = if args.char_level {
         TextLevel::Char
     } else {
         TextLevel::Word
     };
-    let bleu_convention = bleu.unwrap_or(convention.bleu());
-    let rouge_convention = rouge.unwrap_or(convention.rouge());
+    let bleu_convention = args.bleu.unwrap_or(convention.bleu());
+    let rouge_convention = args.rouge.unwrap_or(convention.rouge());
     let scores =
         if bleu_convention == convention.bleu() && rouge_convention == convention.rouge() {
             text_metrics(&hyps, &refs, convention, level)
@@ -198,7 +176,7 @@ fn text(
             text_metrics_with(&hyps, &refs, bleu_convention, rouge_convention, level)
         }
         .map_err(|e| e.to_string())?;
-    if json {
+    if args.json {
         emit(&json_text(&text_json(&scores)))
     } else {
         emit(&text_table(&scores))
@@ -404,18 +382,14 @@ fn metrics_json(m: &JpeMetrics) -> Value {
     json!({ "dtw_jpe": dtw_json(&m.dtw_jpe), "dtw_pa_jpe": dtw_json(&m.dtw_pa_jpe) })
 }
 
-fn motion(
-    pred_path: &Path,
-    ref_path: &Path,
-    soke_fps: Option<f64>,
-    hands_mean: Option<&Path>,
-    full_body: bool,
-    json: bool,
-) -> Result<(), String> {
-    let pred = load_motion(pred_path, "--pred", soke_fps)?;
-    let reference = load_motion(ref_path, "--ref", soke_fps)?;
+fn motion(args: &MotionArgs) -> Result<(), String> {
+    let (pred_path, ref_path) = (&args.pred, &args.reference);
+    let pred = load_motion(pred_path, "--pred", args.soke_fps)?;
+    let reference = load_motion(ref_path, "--ref", args.soke_fps)?;
     let report = match (&pred, &reference) {
-        (Motion::Clip(p), Motion::Clip(r)) => clip_report(p, r, hands_mean, full_body)?,
+        (Motion::Clip(p), Motion::Clip(r)) => {
+            clip_report(p, r, args.hands_mean.as_deref(), args.full_body)?
+        }
         (Motion::Reference(p), Motion::Reference(r)) => {
             let m = reference_metrics(p, r)
                 .map_err(|e| format!("{} vs {}: {e}", pred_path.display(), ref_path.display()))?;
@@ -449,7 +423,7 @@ fn motion(
     let mut report = report;
     report["pred"]["path"] = json!(pred_path.display().to_string());
     report["ref"]["path"] = json!(ref_path.display().to_string());
-    if json {
+    if args.json {
         emit(&json_text(&report))
     } else {
         emit(&motion_table(&report))

@@ -1,19 +1,32 @@
 //! `signbot model`: what the SDK makes of a URDF.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::PathBuf;
 
 use signbot::dynamics::gravity_torques;
 use signbot::kinematics::center_of_mass;
 use signbot::model::{BaseJoint, JointKind, RobotModel};
 
-pub(crate) fn run(urdf: &Path, fixed_base: bool, json: bool) -> Result<(), String> {
-    let base = if fixed_base {
+/// What `model` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct ModelArgs {
+    /// Path of the URDF file.
+    pub(crate) urdf: PathBuf,
+    /// Attach the root link to the world instead of giving the robot a floating base.
+    #[arg(long)]
+    pub(crate) fixed_base: bool,
+    /// Print a JSON report on stdout instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
+    let base = if args.fixed_base {
         BaseJoint::Fixed
     } else {
         BaseJoint::Floating
     };
-    let model = RobotModel::from_urdf_file(urdf, base).map_err(|e| e.to_string())?;
+    let model = RobotModel::from_urdf_file(&args.urdf, base).map_err(|e| e.to_string())?;
     let q = model.neutral_configuration();
     let mut data = model.data();
     let com = center_of_mass(&model, &mut data, q.as_slice()).map_err(|e| e.to_string())?;
@@ -25,8 +38,12 @@ pub(crate) fn run(urdf: &Path, fixed_base: bool, json: bool) -> Result<(), Strin
         com: [com.x, com.y, com.z],
         gravity: gravity.as_slice(),
     };
-    let text = if json { report.json() } else { report.table() };
-    println!("{text}");
+    let text = if args.json {
+        report.json()
+    } else {
+        report.table()
+    };
+    stdoutln!("{text}");
     Ok(())
 }
 

@@ -15,18 +15,58 @@ fn info_json(info: &PluginInfo) -> serde_json::Value {
     })
 }
 
+/// The `plugins` subcommands.
+#[derive(Debug, clap::Subcommand)]
+pub(crate) enum PluginsCommand {
+    /// List the plugins given with --plugin, on SIGNBOT_PLUGIN_PATH and beside this executable.
+    #[command(
+        after_help = "Examples:\n  signbot plugins list\n  SIGNBOT_PLUGIN_PATH=plugins/ signbot plugins list --json"
+    )]
+    List(ListArgs),
+    /// Load one plugin library, check it, and describe it.
+    #[command(
+        after_help = "Examples:\n  signbot plugins inspect target/release/libsignbot_backend_rapier_plugin.so --json"
+    )]
+    Inspect(InspectArgs),
+}
+
+/// What `plugins list` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct ListArgs {
+    /// Print JSON on stdout instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// What `plugins inspect` was asked to do.
+#[derive(Debug, clap::Args)]
+pub(crate) struct InspectArgs {
+    /// The shared library (.so, .dylib, .dll).
+    pub(crate) path: PathBuf,
+    /// Print JSON on stdout instead of text.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+pub(crate) fn run(command: &PluginsCommand, plugins: &[PathBuf]) -> Result<(), String> {
+    match command {
+        PluginsCommand::List(args) => list(plugins, args.json),
+        PluginsCommand::Inspect(args) => inspect(&args.path, args.json),
+    }
+}
+
 fn pretty(value: &serde_json::Value) -> String {
     serde_json::to_string_pretty(value).expect("a JSON value always serializes")
 }
 
-pub(crate) fn list(explicit: &[PathBuf], json: bool) -> Result<(), String> {
+fn list(explicit: &[PathBuf], json: bool) -> Result<(), String> {
     let found = discover(explicit);
     for problem in &found.problems {
         eprintln!("warning: {problem}");
     }
     if json {
         let list: Vec<_> = found.plugins.iter().map(|p| info_json(p.info())).collect();
-        println!(
+        stdoutln!(
             "{}",
             pretty(&serde_json::json!({
                 "plugins": list,
@@ -35,7 +75,7 @@ pub(crate) fn list(explicit: &[PathBuf], json: bool) -> Result<(), String> {
             }))
         );
     } else if found.plugins.is_empty() {
-        println!(
+        stdoutln!(
             "no plugins found (searched: {}); build them with `cargo build --workspace`, or pass --plugin <path> or set SIGNBOT_PLUGIN_PATH",
             found
                 .searched
@@ -45,13 +85,16 @@ pub(crate) fn list(explicit: &[PathBuf], json: bool) -> Result<(), String> {
                 .join(", ")
         );
     } else {
-        println!(
+        stdoutln!(
             "{:<20} {:<11} {:<9} {:<5} path",
-            "name", "kind", "version", "abi"
+            "name",
+            "kind",
+            "version",
+            "abi"
         );
         for p in &found.plugins {
             let i = p.info();
-            println!(
+            stdoutln!(
                 "{:<20} {:<11} {:<9} {:<5} {}",
                 i.name,
                 i.kind.name(),
@@ -71,7 +114,7 @@ pub(crate) fn list(explicit: &[PathBuf], json: bool) -> Result<(), String> {
     Ok(())
 }
 
-pub(crate) fn inspect(path: &Path, json: bool) -> Result<(), String> {
+fn inspect(path: &Path, json: bool) -> Result<(), String> {
     let plugin = Plugin::load(path).map_err(|e| e.to_string())?;
     let info = plugin.info().clone();
     let mut report = info_json(&info);
@@ -101,9 +144,9 @@ pub(crate) fn inspect(path: &Path, json: bool) -> Result<(), String> {
         report["embodiments"] = serde_json::Value::Array(list);
     }
     if json {
-        println!("{}", pretty(&report));
+        stdoutln!("{}", pretty(&report));
     } else {
-        println!("{}", lines.join("\n"));
+        stdoutln!("{}", lines.join("\n"));
     }
     Ok(())
 }

@@ -31,16 +31,37 @@ pub(crate) enum FormatChoice {
 }
 
 /// What `retarget` was asked to do.
-#[derive(Debug)]
-pub(crate) struct RetargetArgs<'a> {
-    pub(crate) embodiment: &'a str,
-    pub(crate) motions: &'a [PathBuf],
-    pub(crate) out: &'a Path,
+#[derive(Debug, clap::Args)]
+pub(crate) struct RetargetArgs {
+    /// Embodiment: a built-in name (h1, w1, linker_hand, ...) or a manifest file.
+    #[arg(long)]
+    pub(crate) embodiment: String,
+    /// A clip file, a SOKE folder (one clip) or a folder of clips (a batch); repeatable
+    /// (several clips are a batch).
+    #[arg(long = "motion", value_name = "PATH", required = true)]
+    pub(crate) motions: Vec<PathBuf>,
+    /// The reference file to write (one clip: `.json` is JSON, anything else binary), or
+    /// the directory to write `<stem>.sbm`/`.json` into (a batch).
+    #[arg(long, value_name = "PATH")]
+    pub(crate) out: PathBuf,
+    /// Format of the written references (default: binary in a batch; for one clip, from
+    /// the --out extension).
+    #[arg(long, value_enum)]
     pub(crate) format: Option<FormatChoice>,
+    /// Frame rate of SOKE folders, which carry none (How2Sign 24, Phoenix-2014T 25).
+    #[arg(long, value_name = "FPS")]
     pub(crate) soke_fps: Option<f64>,
+    /// Let the root follow the human pelvis (default: a fixed stance, as SignBot).
+    #[arg(long)]
     pub(crate) follow_root: bool,
+    /// Retarget the body only (needed for clips whose hands are relative to the mean hand).
+    #[arg(long)]
     pub(crate) no_hands: bool,
+    /// Skip the IK refinement (pure rotation transfer; faster, less accurate).
+    #[arg(long)]
     pub(crate) no_ik: bool,
+    /// Print a JSON summary on stdout (one document, a batch included) instead of text.
+    #[arg(long)]
     pub(crate) json: bool,
 }
 
@@ -270,9 +291,9 @@ fn pretty(value: &Value) -> String {
     serde_json::to_string_pretty(value).expect("JSON always serializes")
 }
 
-pub(crate) fn run(args: &RetargetArgs<'_>, plugins: &[PathBuf]) -> Result<(), String> {
-    let spec = embodiment_cmd::load(plugins, args.embodiment)?;
-    let (sources, batch) = plan(args.motions)?;
+pub(crate) fn run(args: &RetargetArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
+    let (sources, batch) = plan(&args.motions)?;
     let mut options = BodyRetargetOptions::default();
     if args.follow_root {
         options.root = RootMode::Follow;
@@ -301,20 +322,16 @@ pub(crate) fn run(args: &RetargetArgs<'_>, plugins: &[PathBuf]) -> Result<(), St
         },
         native,
     );
-    let written = job.one(&sources[0], args.out, format)?;
+    let written = job.one(&sources[0], &args.out, format)?;
     if args.json {
-        println!("{}", pretty(&written.summary));
+        stdoutln!("{}", pretty(&written.summary));
     } else {
-        println!("{}", written.line);
+        stdoutln!("{}", written.line);
     }
     Ok(())
 }
 
-fn run_batch(
-    job: &Retargeting<'_>,
-    sources: &[Source],
-    args: &RetargetArgs<'_>,
-) -> Result<(), String> {
+fn run_batch(job: &Retargeting<'_>, sources: &[Source], args: &RetargetArgs) -> Result<(), String> {
     let format = native(args.format.unwrap_or(FormatChoice::Binary));
     let extension = if format == NativeFormat::Json {
         "json"
@@ -343,7 +360,7 @@ fn run_batch(
             args.out.join(format!("{name}.{extension}")).display()
         ));
     }
-    std::fs::create_dir_all(args.out)
+    std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let targets: Vec<PathBuf> = sources
         .iter()
@@ -402,7 +419,7 @@ fn run_batch(
                 }),
             })
             .collect();
-        println!(
+        stdoutln!(
             "{}",
             pretty(&json!({
                 "embodiment": job.spec.name(),
@@ -418,7 +435,7 @@ fn run_batch(
     } else {
         for (s, r) in sources.iter().zip(&results) {
             match r {
-                Ok(w) => println!("{}", w.line),
+                Ok(w) => stdoutln!("{}", w.line),
                 Err(e) => {
                     let path = s.path().display().to_string();
                     if e.contains(&path) {
@@ -429,7 +446,7 @@ fn run_batch(
                 }
             }
         }
-        println!(
+        stdoutln!(
             "retargeted {written} of {} clips to {} for {} ({}{})",
             sources.len(),
             args.out.display(),

@@ -8,11 +8,14 @@ use signbot::control::randomize::{Pushes, Randomization};
 use signbot::control::{
     AnkleBalance, DecoupledController, LowerBodyController, PdStand, ReferenceSampler, WholeBodyPd,
 };
-use signbot::embodiment::EmbodimentSpec;
+use signbot::embodiment::{EmbodimentSpec, LowerBodyKind};
 use signbot::motion::io::{read_clip, read_reference};
 use signbot::motion::RobotReference;
 use signbot::retarget::retarget_clip;
 use signbot::sim::WorldSpec;
+use signbot_ppo::lower_body::{
+    find_policy, has_lower_body, policy_search_path, LOWER_BODY_FILE, POLICY_PATH_ENV,
+};
 
 use crate::{backends, embodiment_cmd, files};
 
@@ -32,24 +35,59 @@ pub(crate) enum LowerChoice {
 }
 
 /// What `run` was asked to do.
-#[derive(Debug)]
-pub(crate) struct RunArgs<'a> {
-    pub(crate) embodiment: &'a str,
-    pub(crate) backend: &'a str,
-    pub(crate) motion: &'a Path,
+#[derive(Debug, clap::Args)]
+pub(crate) struct RunArgs {
+    /// Embodiment: a built-in name (h1, w1, ...) or a manifest file.
+    #[arg(long)]
+    pub(crate) embodiment: String,
+    #[command(flatten)]
+    pub(crate) backend: crate::BackendArg,
+    /// A robot reference (from `signbot retarget`) or a human SMPL-X clip (retargeted first).
+    #[arg(long, value_name = "PATH")]
+    pub(crate) motion: PathBuf,
+    /// Lower-body controller (default: by embodiment — ppo for legged robots with a shipped
+    /// policy, mpc for wheeled ones, pd-stand otherwise).
+    #[arg(long, value_enum)]
     pub(crate) lower: Option<LowerChoice>,
-    pub(crate) policy: Option<&'a Path>,
-    pub(crate) out: &'a Path,
+    #[command(flatten)]
+    pub(crate) policy: crate::PolicyArg,
+    /// Output directory for metrics.json and trajectory.json.
+    #[arg(long, value_name = "DIR", default_value = "signbot-run")]
+    pub(crate) out: PathBuf,
+    /// Seed of pushes, randomization and noise (the paper's: 123, 321, 1).
+    #[arg(long, default_value_t = 123)]
     pub(crate) seed: u64,
+    /// Episode length in seconds (default: the rest of the motion).
+    #[arg(long, value_name = "SECONDS")]
     pub(crate) duration: Option<f64>,
+    /// Start this many seconds into the motion.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
     pub(crate) start_time: f64,
+    /// Control rate in Hz (default: the embodiment's, 50 for H1; it must divide the
+    /// physics rate).
+    #[arg(long, value_name = "HZ")]
     pub(crate) control_hz: Option<f64>,
+    /// Physics rate in Hz (default: the embodiment's, 200 for H1).
+    #[arg(long, value_name = "HZ")]
     pub(crate) physics_hz: Option<f64>,
+    /// Start in the reference's first pose instead of the default pose (SignBot's
+    /// initialisation).
+    #[arg(long)]
     pub(crate) start_from_reference: bool,
+    /// Push the robot as SignBot's training does (every 8 s, up to 0.3 m/s).
+    #[arg(long)]
     pub(crate) pushes: bool,
+    /// Randomize the dynamics as SignBot's training does (friction, masses, gains, gravity).
+    #[arg(long)]
     pub(crate) randomize: bool,
+    /// Do not write trajectory.json.
+    #[arg(long)]
     pub(crate) no_trajectory: bool,
+    /// Do not draw episode.gif (robot against reference keypoints) and tracking_error.png.
+    #[arg(long)]
     pub(crate) no_pictures: bool,
+    /// Print the metrics as JSON on stdout.
+    #[arg(long)]
     pub(crate) json: bool,
 }
 
@@ -75,19 +113,16 @@ pub(crate) fn load_reference(
     Ok((reference, true))
 }
 
-pub(crate) fn run(args: &RunArgs<'_>, plugins: &[PathBuf]) -> Result<(), String> {
-    let spec = embodiment_cmd::load(plugins, args.embodiment)?;
-    let backend = backends::resolve(args.backend, plugins)?;
-    let (reference, retargeted) = load_reference(&spec, args.motion)?;
+pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
+    let backend = backends::resolve(&args.backend.name, plugins)?;
+    let (reference, retargeted) = load_reference(&spec, &args.motion)?;
     let sampler = ReferenceSampler::for_embodiment(reference, &spec)
         .map_err(|e| format!("{}: {e}", args.motion.display()))?;
-    let choice = args
-        .lower
-        .unwrap_or_else(|| default_lower(&spec, args.policy));
-    let lower = lower_body(choice, &spec, args.policy)?;
+    let lower = lower_body(args.lower, &spec, args.policy.given())?;
     let mut controller =
         DecoupledController::with_reference_tracker(&spec, lower).map_err(|e| e.to_string())?;
-    let mut config = EpisodeConfig::for_embodiment(&spec);
+    let mut config = EpisodeConfig::for_embodiment(&spec).map_err(|e| e.to_string())?;
     config.seed = args.seed;
     config.duration = args.duration;
     config.start_time = args.start_time;
@@ -101,14 +136,8 @@ pub(crate) fn run(args: &RunArgs<'_>, plugins: &[PathBuf]) -> Result<(), String>
         config.pushes = Some(Pushes::signbot());
     }
     if args.randomize {
-        config.randomization = Some(if spec.name() == "h1" {
-            Randomization::signbot_h1()
-        } else {
-            let mut r = Randomization::signbot_h1();
-            r.added_mass = None;
-            r.link_mass_scale = None;
-            r
-        });
+        config.randomization =
+            Some(Randomization::for_embodiment(&spec).map_err(|e| e.to_string())?);
     }
     let mut world_spec = WorldSpec::for_embodiment(&spec).with_seed(args.seed);
     if let Some(hz) = args.physics_hz {
@@ -131,11 +160,11 @@ pub(crate) fn run(args: &RunArgs<'_>, plugins: &[PathBuf]) -> Result<(), String>
 /// Writes metrics.json, and (unless asked not to) trajectory.json and the pictures; returns the
 /// files written.
 fn write_outputs(
-    args: &RunArgs<'_>,
+    args: &RunArgs,
     spec: &EmbodimentSpec,
     episode: &Episode,
 ) -> Result<Vec<PathBuf>, String> {
-    let out = args.out;
+    let out = args.out.as_path();
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut written = vec![out.join("metrics.json")];
     files::write_atomically(&written[0], &json(&episode.report))?;
@@ -171,21 +200,21 @@ fn json<T: serde::Serialize>(value: &T) -> String {
 }
 
 fn print_summary(
-    args: &RunArgs<'_>,
+    args: &RunArgs,
     episode: &Episode,
     retargeted: bool,
     written: &[PathBuf],
 ) -> Result<(), String> {
     let r = &episode.report;
     if args.json {
-        println!(
+        stdoutln!(
             "{}",
             serde_json::to_string_pretty(r).expect("reports always serialize")
         );
         return Ok(());
     }
     let m = &r.metrics;
-    println!(
+    stdoutln!(
         "{} on {} — upper: reference tracker, lower: {}{}",
         r.embodiment,
         r.backend,
@@ -196,59 +225,116 @@ fn print_summary(
             ""
         }
     );
-    println!(
+    stdoutln!(
         "  {} ticks at {} Hz ({:.2} of {:.2} s), physics {} Hz, seed {}",
-        r.ticks, r.control_hz, m.survival_time, r.duration, r.physics_hz, r.seed
+        r.ticks,
+        r.control_hz,
+        m.survival_time,
+        r.duration,
+        r.physics_hz,
+        r.seed
     );
-    println!(
+    stdoutln!(
         "  end: {}",
         serde_json::to_string(&r.end).expect("serializes")
     );
-    println!(
+    stdoutln!(
         "  errors (mean squared): dof {:.5} rad², yaw {:.5} rad², lin vel {:.5} (m/s)², roll&pitch {:.5} rad²",
         m.dof_position_mse, m.yaw_mse, m.linear_velocity_mse, m.roll_pitch_mse
     );
-    println!(
+    stdoutln!(
         "  cumulative reward {:.3}, survived {}",
-        m.cumulative_reward, m.survived
+        m.cumulative_reward,
+        m.survived
     );
     let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
-    println!("  wrote {}", names.join(", "));
+    stdoutln!("  wrote {}", names.join(", "));
     Ok(())
 }
 
-/// The policy directory: the one given, else the shipped `policies/<embodiment>`.
-pub(crate) fn policy_dir(given: Option<&Path>, spec: &EmbodimentSpec) -> PathBuf {
+/// The trained lower body's directory: the one given with `--policy`, which must hold one, else
+/// the embodiment's default found by [`find_policy`] (`None` when there is none).
+pub(crate) fn policy_dir(
+    given: Option<&Path>,
+    spec: &EmbodimentSpec,
+) -> Result<Option<PathBuf>, String> {
     match given {
-        Some(p) => p.to_path_buf(),
-        None => Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("..")
-            .join("policies")
-            .join(spec.name()),
+        Some(dir) if has_lower_body(dir) => Ok(Some(dir.to_path_buf())),
+        Some(dir) => Err(format!(
+            "--policy {}: {}; give a directory written by `signbot train --out`",
+            dir.display(),
+            if dir.is_dir() {
+                format!("no {LOWER_BODY_FILE} in it")
+            } else {
+                "no such directory".to_owned()
+            }
+        )),
+        None => Ok(find_policy(spec.name())),
     }
 }
 
-/// The lower body an embodiment runs with by default: its trained policy (legged, when one is
-/// there), MPC (wheeled), PD stand (fixed base, or legged without a policy).
-pub(crate) fn default_lower(spec: &EmbodimentSpec, policy: Option<&Path>) -> LowerChoice {
-    use signbot::embodiment::LowerBodyKind;
+/// [`policy_dir`] for a command that cannot do without the policy: none found is an error.
+pub(crate) fn required_policy_dir(
+    given: Option<&Path>,
+    spec: &EmbodimentSpec,
+) -> Result<PathBuf, String> {
+    policy_dir(given, spec)?.ok_or_else(|| no_policy(spec))
+}
+
+/// The error of a policy needed and not found.
+fn no_policy(spec: &EmbodimentSpec) -> String {
+    format!(
+        "no trained policy for '{}' ({}); train one with `signbot train`, or give --policy DIR",
+        spec.name(),
+        searched_for_policies()
+    )
+}
+
+/// Where [`find_policy`] looked, for people.
+fn searched_for_policies() -> String {
+    let places: Vec<String> = policy_search_path()
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    format!(
+        "searched {POLICY_PATH_ENV} and beside this executable: {}",
+        places.join(", ")
+    )
+}
+
+/// The lower body an embodiment runs with by default: its trained policy (legged, when one was
+/// found), MPC (wheeled), PD stand (fixed base, or legged without a policy).
+fn default_lower(spec: &EmbodimentSpec, policy: Option<&Path>) -> LowerChoice {
     match spec.lower_body() {
-        LowerBodyKind::Legged
-            if signbot_ppo::lower_body::has_lower_body(&policy_dir(policy, spec)) =>
-        {
-            LowerChoice::Ppo
-        }
+        LowerBodyKind::Legged if policy.is_some() => LowerChoice::Ppo,
         LowerBodyKind::Wheeled => LowerChoice::Mpc,
         _ => LowerChoice::PdStand,
     }
 }
 
-/// The lower-body controller of a choice.
+/// The lower-body controller of a choice, or of the embodiment's default ([`default_lower`])
+/// when there is none; a legged robot left on the PD stand for want of a policy says so on
+/// stderr (a binary moved away from its `policies/` would otherwise stand stiffly unnoticed).
 pub(crate) fn lower_body(
-    choice: LowerChoice,
+    choice: Option<LowerChoice>,
     spec: &EmbodimentSpec,
     policy: Option<&Path>,
 ) -> Result<Box<dyn LowerBodyController>, String> {
+    let policy = policy_dir(policy, spec)?;
+    let choice = choice.unwrap_or_else(|| {
+        let choice = default_lower(spec, policy.as_deref());
+        if choice == LowerChoice::PdStand && spec.lower_body() == LowerBodyKind::Legged {
+            eprintln!(
+                "notice: no trained policy for '{}' ({}); its legs are held by the PD stand \
+                 instead. Give --policy DIR, or set {POLICY_PATH_ENV} to a folder holding {}/, \
+                 to balance it with a policy",
+                spec.name(),
+                searched_for_policies(),
+                spec.name()
+            );
+        }
+        choice
+    });
     Ok(match choice {
         LowerChoice::PdStand => Box::new(PdStand::new(spec)),
         LowerChoice::WholeBody => Box::new(WholeBodyPd::new(spec)),
@@ -257,7 +343,7 @@ pub(crate) fn lower_body(
             signbot_mpc::WheeledMpc::new(spec, signbot_mpc::MpcConfig::default())
                 .map_err(|e| e.to_string())?,
         ),
-        LowerChoice::Ppo => load_lower_body(&policy_dir(policy, spec), spec)?,
+        LowerChoice::Ppo => load_lower_body(&policy.ok_or_else(|| no_policy(spec))?, spec)?,
     })
 }
 

@@ -3,11 +3,10 @@
 //! training curve (CSV + PNG) and the policy file at the end.
 
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use signbot::control::observation::ObservationLayout;
-use signbot::control::policy::ActionConfig;
-use signbot::embodiment::{EmbodimentSpec, LowerBodyKind};
+use signbot::embodiment::LowerBodyKind;
 use signbot_ppo::sim_env::{random_upper_body_motions, LowerBase, SimEnvConfig, SimVecEnv};
 use signbot_ppo::{LowerBodyFile, Trainer, TrainerConfig, LOWER_BODY_FILE};
 
@@ -29,30 +28,91 @@ pub(crate) const TRAINING_SENTENCES: &[&str] = &[
 ];
 
 /// What `train` was asked to do.
-#[derive(Debug)]
-pub(crate) struct TrainArgs<'a> {
-    pub(crate) embodiment: &'a str,
-    pub(crate) backend: &'a str,
-    pub(crate) out: &'a Path,
+#[derive(Debug, clap::Args)]
+pub(crate) struct TrainArgs {
+    /// Embodiment: a built-in name or a manifest file (legged robots only).
+    #[arg(long)]
+    pub(crate) embodiment: String,
+    /// Physics backend (MuJoCo is ~50× faster than rapier for this).
+    #[arg(long, default_value = "mujoco")]
+    pub(crate) backend: String,
+    /// Output directory (the shipped policy lives in policies/<embodiment>).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+    /// PPO iterations (each: 24 steps of every environment, then 5 epochs × 4 minibatches);
+    /// 0 with --resume exports the checkpoint's policy without training.
+    #[arg(long, default_value_t = 1000)]
     pub(crate) iterations: u64,
+    /// Environments stepped in parallel.
+    #[arg(long, default_value_t = 32)]
     pub(crate) envs: usize,
-    pub(crate) motions: &'a [PathBuf],
+    /// A motion to train on (a robot reference or a human clip); repeatable.
+    #[arg(long = "motion", value_name = "PATH")]
+    pub(crate) motions: Vec<PathBuf>,
+    /// Also train on this many random smooth upper-body motions (12 s each).
+    #[arg(long, default_value_t = 16)]
     pub(crate) random_motions: usize,
+    /// Also train on this many built-in sentences signed by the lexicon (at most 10; none
+    /// is an evaluation sentence).
+    #[arg(long, default_value_t = 10)]
     pub(crate) signed_sentences: usize,
-    pub(crate) base: LowerBase,
-    pub(crate) resume: Option<&'a Path>,
+    /// What the actions are added to: the default pose (SignBot) or the ankle balance (a
+    /// residual policy).
+    #[arg(long, value_enum, default_value = "default-pose")]
+    pub(crate) base: BaseChoice,
+    /// Continue from a checkpoint (a `model_<iteration>` path written by an earlier run).
+    #[arg(long, value_name = "CHECKPOINT")]
+    pub(crate) resume: Option<PathBuf>,
+    /// Seed of the networks, motions and environments.
+    #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
+    /// Initial action standard deviation (SignBot: 1.0).
+    #[arg(long, default_value_t = 1.0)]
     pub(crate) init_std: f32,
+    /// Scale of the actor output layer's initial weights (default: 1, PyTorch's
+    /// initialization, for --base default-pose; 0.01 for a residual policy, which then starts
+    /// as its base).
+    #[arg(long)]
     pub(crate) output_init_scale: Option<f32>,
+    /// Entropy bonus coefficient (the 0.01; SignBot's code uses 0.005).
+    #[arg(long, default_value_t = 0.01)]
     pub(crate) entropy_coef: f64,
+    /// Train without domain randomization.
+    #[arg(long)]
     pub(crate) no_randomize: bool,
+    /// Train without pushes.
+    #[arg(long)]
     pub(crate) no_pushes: bool,
+    /// Write a checkpoint every this many iterations.
+    #[arg(long, default_value_t = 100)]
     pub(crate) checkpoint_interval: u64,
+    /// Print the final summary as JSON on stdout (the progress bar is hidden).
+    #[arg(long)]
     pub(crate) json: bool,
 }
 
-pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), String> {
-    let spec = embodiment_cmd::load(plugins, args.embodiment)?;
+/// What a trained policy's actions are added to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum BaseChoice {
+    /// q* = 0.25·a + q0 (SignBot).
+    DefaultPose,
+    /// q* = ankle balance + 0.25·a (residual).
+    AnkleBalance,
+}
+
+impl From<BaseChoice> for LowerBase {
+    fn from(choice: BaseChoice) -> Self {
+        match choice {
+            BaseChoice::DefaultPose => Self::DefaultPose,
+            BaseChoice::AnkleBalance => Self::AnkleBalance,
+        }
+    }
+}
+
+// `signbot train` step by step (embodiment, motions, env, trainer, report) over shared locals.
+#[allow(clippy::too_many_lines)]
+pub(crate) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     if spec.lower_body() != LowerBodyKind::Legged {
         return Err(format!(
             "'{}' is {}; PPO trains legged lower bodies (wheeled robots use the MPC controller)",
@@ -60,9 +120,9 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
             spec.lower_body().key()
         ));
     }
-    let backend = backends::resolve(args.backend, plugins)?;
+    let backend = backends::resolve(&args.backend, plugins)?;
     let mut motions = Vec::new();
-    for path in args.motions {
+    for path in &args.motions {
         motions.push(run_cmd::load_reference(&spec, path)?.0);
     }
     motions.extend(
@@ -77,12 +137,9 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
     if motions.is_empty() {
         return Err("no motions: give --motion files or --random-motions > 0".into());
     }
-    let mut env_config = SimEnvConfig::signbot_h1(&spec, args.envs, args.seed);
-    if spec.name() != "h1" || spec.model().dof() != 55 {
-        env_config.episode.layout = ObservationLayout::generic(&spec);
-        env_config.action = generic_actions(&spec);
-    }
-    env_config.base = args.base;
+    let mut env_config =
+        SimEnvConfig::signbot(&spec, args.envs, args.seed).map_err(|e| e.to_string())?;
+    env_config.base = args.base.into();
     if args.no_randomize {
         env_config.episode.randomization = None;
     }
@@ -100,9 +157,9 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
     let motions_count = motions.len();
     let env =
         SimVecEnv::new(&spec, backend.as_ref(), &motions, env_config).map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(args.out)
+    std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
-    let mut trainer = match args.resume {
+    let mut trainer = match &args.resume {
         Some(checkpoint) => Trainer::resume(checkpoint, env).map_err(|e| e.to_string())?,
         None => {
             let mut config = TrainerConfig {
@@ -110,24 +167,22 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
                 ..TrainerConfig::default()
             };
             config.network.init_std = args.init_std;
-            config.network.output_init_scale = args.output_init_scale.unwrap_or(match args.base {
-                LowerBase::DefaultPose => 1.0,
-                _ => 0.01,
-            });
+            config.network.output_init_scale =
+                args.output_init_scale
+                    .unwrap_or(match LowerBase::from(args.base) {
+                        LowerBase::DefaultPose => 1.0,
+                        _ => 0.01,
+                    });
             config.ppo.entropy_coef = args.entropy_coef;
-            // SignBot's critic also reads 1448 always-zero slots (rl.md §11.4); they change
+            // SignBot's critic also reads 1448 always-zero slots (3 + 115 + 1330); they change
             // nothing but cost time, so it reads the first 763 (history, proprio, demo).
             let layout = lower_body
                 .layout
                 .resolve(spec.model())
                 .map_err(|e| e.to_string())?;
             config.network.critic_inputs = Some(layout.size() - zero_tail(&lower_body.layout));
-            config.network.actor_input = signbot_ppo::ActorInput {
-                history_frames: history_frames(&lower_body.layout),
-                proprio: layout.proprio_size(),
-                demo: layout.demo_size(),
-                offset: 0,
-            };
+            config.network.actor_input =
+                signbot_ppo::ActorInput::for_layout(&layout).map_err(|e| e.to_string())?;
             Trainer::new(config, env).map_err(|e| e.to_string())?
         }
     };
@@ -153,12 +208,12 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
                 "policy": path.display().to_string(),
                 "lower_body": args.out.join(LOWER_BODY_FILE).display().to_string(),
             });
-            println!(
+            stdoutln!(
                 "{}",
                 serde_json::to_string_pretty(&summary).expect("serializes")
             );
         } else {
-            println!(
+            stdoutln!(
                 "exported the policy of iteration {} to {}",
                 trainer.iteration(),
                 path.display()
@@ -210,13 +265,13 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
             "mean_episode_length": last.as_ref().and_then(|s| s.mean_episode_length),
             "last": last,
         });
-        println!(
+        stdoutln!(
             "{}",
             serde_json::to_string_pretty(&summary).expect("serializes")
         );
         return Ok(());
     }
-    println!(
+    stdoutln!(
         "trained {} iterations ({} env steps) in {:.0} s on {}; policy and curve in {}",
         trainer.iteration(),
         trainer.env_steps(),
@@ -225,7 +280,7 @@ pub(crate) fn run(args: &TrainArgs<'_>, plugins: &[PathBuf]) -> Result<(), Strin
         args.out.display()
     );
     if let Some(s) = last {
-        println!(
+        stdoutln!(
             "  last: mean episode reward {}, mean episode length {}",
             s.mean_episode_reward
                 .map_or("-".into(), |r| format!("{r:.3}")),
@@ -248,27 +303,4 @@ fn zero_tail(layout: &ObservationLayout) -> usize {
             _ => 0,
         })
         .sum()
-}
-
-fn history_frames(layout: &ObservationLayout) -> usize {
-    use signbot::control::observation::Section;
-    match layout.sections.first() {
-        Some(Section::History { frames }) => *frames,
-        _ => 0,
-    }
-}
-
-/// One action per leg and torso DoF, SignBot's scale and clip.
-fn generic_actions(spec: &EmbodimentSpec) -> ActionConfig {
-    use signbot::embodiment::JointGroup;
-    let mut dofs: Vec<usize> = spec.group(JointGroup::Legs);
-    dofs.extend(spec.group(JointGroup::Torso));
-    dofs.sort_unstable();
-    let names: Vec<&str> = spec.model().dof_names().collect();
-    ActionConfig {
-        dofs: dofs.iter().map(|&d| names[d].to_owned()).collect(),
-        scale: 0.25,
-        clip: 40.0,
-        per_dof_clip: Vec::new(),
-    }
 }

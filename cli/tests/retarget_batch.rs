@@ -6,7 +6,10 @@ use common::signbot;
 
 use std::path::{Path, PathBuf};
 
-const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../sdk/motion-io/tests/fixtures/motion");
+const FIXTURES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../sdk/motion-io/tests/fixtures/motion"
+);
 
 /// A scratch directory removed at the end of the test.
 struct Scratch(PathBuf);

@@ -6,6 +6,8 @@
 //! this crate's manifest) show the SDK's pipeline step by step: text → signs (the cerebral
 //! stack) → retargeting → the controller → the simulator → pictures.
 
+#![warn(missing_docs)]
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -67,12 +69,17 @@ pub fn backend(name: &str) -> Result<Box<dyn PhysicsBackend>, Error> {
     }
 }
 
-/// The shipped policies of an embodiment (`policies/<name>` in the repository).
+/// The shipped policy of an embodiment: the one `signbot` would use
+/// ([`signbot_ppo::lower_body::find_policy`]: SIGNBOT_POLICY_PATH, else the `policies/` a
+/// checkout's `target/<profile>/examples/` reaches), else the repository's `policies/<name>`
+/// (the examples run from a checkout; this keeps them working with a CARGO_TARGET_DIR outside it).
 pub fn shipped_policy_dir(embodiment: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("policies")
-        .join(embodiment)
+    signbot_ppo::lower_body::find_policy(embodiment).unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join(signbot_ppo::lower_body::POLICIES_DIR)
+            .join(embodiment)
+    })
 }
 
 /// Retargets a human sign clip to the embodiment: body by the dual T-pose method with IK, hands
@@ -93,7 +100,7 @@ pub fn perform(
 ) -> Result<Episode, Error> {
     let sampler = ReferenceSampler::for_embodiment(reference, spec)?;
     let mut controller = DecoupledController::with_reference_tracker(spec, lower)?;
-    let mut config = EpisodeConfig::for_embodiment(spec);
+    let mut config = EpisodeConfig::for_embodiment(spec)?;
     config.seed = seed;
     let mut world = backend.create_world(&WorldSpec::for_embodiment(spec).with_seed(seed))?;
     let episode = EpisodeRunner::new(spec, backend.name()).run(

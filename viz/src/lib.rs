@@ -13,6 +13,8 @@
 //! cannot be drawn (no tick, arrays of the wrong length, NaN positions) is a [`VizError`], and
 //! nothing is written then.
 
+#![warn(missing_docs)]
+
 pub mod animation;
 pub mod canvas;
 mod check;
@@ -221,6 +223,8 @@ mod tests {
     }
 
     #[test]
+    // One table of bad trajectories, a case per error.
+    #[allow(clippy::too_many_lines)]
     fn bad_trajectories_are_errors_and_leave_no_file() {
         let (spec, good) = h1_waving(0.3);
         let dir = tempfile::tempdir().unwrap();

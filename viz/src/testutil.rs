@@ -131,7 +131,7 @@ pub(crate) fn hand_episode(seconds: f64) -> (EmbodimentSpec, Trajectory) {
     let mut world = ReferenceBackend.create_world(&ws).unwrap();
     let mut controller =
         DecoupledController::with_reference_tracker(&spec, Box::new(PdStand::new(&spec))).unwrap();
-    let mut config = EpisodeConfig::for_embodiment(&spec);
+    let mut config = EpisodeConfig::for_embodiment(&spec).unwrap();
     config.physics_hz = Some(5000.0);
     let episode = EpisodeRunner::new(&spec, "reference")
         .run(world.as_mut(), &mut controller, &sampler, &config)

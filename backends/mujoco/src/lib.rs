@@ -75,6 +75,8 @@
 //! # Ok::<(), SimError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod mjcf;
 mod robot;
 mod settings;

@@ -56,6 +56,8 @@
 //! # Ok::<(), signbot_core::sim::SimError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 #[cfg(not(any(feature = "f32", feature = "f64")))]
 compile_error!("enable the `f32` (default) or the `f64` feature of signbot-backend-rapier");
 

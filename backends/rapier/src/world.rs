@@ -717,6 +717,8 @@ fn shape(geometry: &Geometry) -> Option<(SharedShape, RPose)> {
 }
 
 /// Builds the rapier world of the robot at `q`, `v` (checked), with the given part inertias.
+// Set-up in rapier's order (bodies, colliders, joints, multibodies, ground) over shared handles.
+#[allow(clippy::too_many_lines)]
 fn build(
     robot: &Robot,
     settings: &Settings,

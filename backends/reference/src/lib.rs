@@ -5,6 +5,8 @@
 //! as an `rlib` the same backend links statically. The conformance suite and the plugin ABI's
 //! benchmark use it as the reference.
 
+#![warn(missing_docs)]
+
 pub use signbot_core::sim::reference::ReferenceBackend;
 
 signbot_plugin::export_backend!(

@@ -19,6 +19,8 @@
 //! [`DictionaryGenerator`]: signbot_cerebral::generate::DictionaryGenerator
 //! [`ScriptedResponder::cashier`]: signbot_cerebral::responder::ScriptedResponder::cashier
 
+#![warn(missing_docs)]
+
 use signbot_cerebral::stack::default_cerebral;
 
 signbot::export_cerebral!("signbot", env!("CARGO_PKG_VERSION"), default_cerebral);

@@ -493,6 +493,8 @@ fn sign(
     })
 }
 
+// One match arm per movement type, each reading and checking its own parameters.
+#[allow(clippy::too_many_lines)]
 fn segment(ctx: &Ctx<'_>, k: usize, s: &RawSegment) -> Result<Segment, LexiconError> {
     let f = |name: &str| format!("movement[{k}].{name}");
     let target = |s: &RawSegment| -> Result<Target, LexiconError> {

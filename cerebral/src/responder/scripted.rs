@@ -483,6 +483,8 @@ impl Template {
 
 impl Script {
     /// Checks and compiles a rule file; errors name the field.
+    // One check per section of the rule file in turn (currency, items, rules, fallback).
+    #[allow(clippy::too_many_lines)]
     fn compile(file: ScriptFile) -> Result<Self, (String, String)> {
         let currency =
             nonblank(file.currency, "currency")?.unwrap_or_else(|| DEFAULT_CURRENCY.to_string());

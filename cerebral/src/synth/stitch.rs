@@ -283,6 +283,8 @@ fn seam_points(
 
 /// Stitches signs into one clip (see the module docs). All clips must share the hand-mean
 /// convention; clips at another frame rate are resampled to the first clip's.
+// The steps of the module docs' table (trim, cap, connection points, gaps) over shared clip state.
+#[allow(clippy::too_many_lines)]
 pub fn stitch(
     signs: &[StitchSign],
     skeleton: &HumanSkeleton,

@@ -15,8 +15,8 @@ use signbot::sim::RobotState;
 use crate::config::MpcConfig;
 use crate::drive::{DiffDrive, LEFT, RIGHT};
 use crate::goal::{BaseGoal, HeadingGoal, MpcHandle, PositionGoal, Shared};
-use crate::report::{Mode, Outcome, TickReport};
 use crate::qp::{self, Layout, QpData, QpInput, Stage, StepModel, NS, NU};
+use crate::report::{Mode, Outcome, TickReport};
 use crate::solver::QpSolver;
 use crate::{MpcError, NAME};
 

@@ -49,10 +49,10 @@ pub mod solver;
 
 pub use config::{FeedForward, MpcConfig, MpcWeights, Workspace};
 pub use controller::WheeledMpc;
-pub use report::{Mode, Outcome, TickReport};
 pub use drive::DiffDrive;
 pub use error::MpcError;
 pub use goal::{BaseGoal, HeadingGoal, MpcHandle, PositionGoal};
+pub use report::{Mode, Outcome, TickReport};
 
 /// The controller's name in reports.
 pub const NAME: &str = "mpc";

@@ -30,8 +30,8 @@ pub enum Outcome {
     Fallback(String),
 }
 
-/// What the controller did in one tick (see [`MpcHandle::last_tick`] and
-/// [`WheeledMpc::last_tick`]).
+/// What the controller did in one tick (see [`MpcHandle::last_tick`](crate::MpcHandle::last_tick) and
+/// [`WheeledMpc::last_tick`](crate::WheeledMpc::last_tick)).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TickReport {
     /// Episode time of the tick \[s\].

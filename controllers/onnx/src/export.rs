@@ -131,11 +131,11 @@ pub fn export_mlp_with(
     Ok(g.finish(options, inputs, outputs))
 }
 
-/// SignBot's actor (rl.md §7): a frame encoder shared by the `history_frames` previous
-/// proprioception frames at the start of the observation, a merge encoder on their
-/// concatenated codes, and the MLP on `[code, proprioception, demo]`, the two blocks that
-/// follow the history in the observation. The rest of the observation (privileged slots,
-/// zeroed history) is not read.
+/// SignBot's actor (paper §IV-B; SignBot's `actor_critic_mimic.py`): a frame encoder shared by
+/// the `history_frames` previous proprioception frames at the start of the observation, a merge
+/// encoder on their concatenated codes, and the MLP on `[code, proprioception, demo]`, the two
+/// blocks that follow the history in the observation. The rest of the observation (privileged
+/// slots, zeroed history) is not read.
 ///
 /// SignBot: frames 4, proprio 133, demo 98, observation 2211; frame encoder 133 → 128 → 16,
 /// merge encoder 64 → 16, MLP 247 → 512 → 256 → 128 → 11, ELU everywhere but the last layer.

@@ -79,8 +79,8 @@ impl Expected {
 ///
 /// `OnnxPolicy::load(path, layout.resolve(spec.model())?.size(), actions.dofs.len())` does
 /// the same with plain numbers. Write a layout file with
-/// `serde_json::to_string_pretty(&ObservationLayout::signbot_h1())` and edit it to match the
-/// policy's training.
+/// `serde_json::to_string_pretty(&ObservationLayout::for_embodiment(&spec)?)` (the embodiment's
+/// layout, SignBot's for H1) and edit it to match the policy's training.
 ///
 /// # Example
 /// ```

@@ -12,7 +12,8 @@ use signbot_onnx::{
 };
 use tract_onnx::pb;
 
-/// SignBot's actor (rl.md §7) with random weights; ELU after every layer but the MLP's last.
+/// SignBot's actor (paper §IV-B, 247 → 512 → 256 → 128 → 11) with random weights; ELU after every
+/// layer but the MLP's last.
 fn signbot_actor(seed: u64) -> SignbotActor {
     let elu_all = |mut layers: Vec<DenseLayer>| {
         layers

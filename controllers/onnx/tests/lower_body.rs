@@ -44,27 +44,27 @@ fn reference(spec: &EmbodimentSpec) -> ReferenceSample {
     sample
 }
 
-/// The layout as JSON and the action config as TOML, written and read back.
+/// The layout as JSON and the action config as TOML (H1's, from its manifest), written and read
+/// back.
 fn configs_from_files() -> (ObservationLayout, ActionConfig) {
+    let spec = h1();
+    let h1_layout = ObservationLayout::for_embodiment(&spec).unwrap();
+    let h1_actions = ActionConfig::for_embodiment(&spec).unwrap();
     let dir = common::temp_dir("lower_body_configs");
     let layout_path = dir.join("layout.json");
     let actions_path = dir.join("actions.toml");
     std::fs::write(
         &layout_path,
-        serde_json::to_string_pretty(&ObservationLayout::signbot_h1()).unwrap(),
+        serde_json::to_string_pretty(&h1_layout).unwrap(),
     )
     .unwrap();
-    std::fs::write(
-        &actions_path,
-        toml::to_string(&ActionConfig::signbot_h1()).unwrap(),
-    )
-    .unwrap();
+    std::fs::write(&actions_path, toml::to_string(&h1_actions).unwrap()).unwrap();
     let layout: ObservationLayout =
         serde_json::from_str(&std::fs::read_to_string(&layout_path).unwrap()).unwrap();
     let actions: ActionConfig =
         toml::from_str(&std::fs::read_to_string(&actions_path).unwrap()).unwrap();
-    assert_eq!(layout, ObservationLayout::signbot_h1());
-    assert_eq!(actions, ActionConfig::signbot_h1());
+    assert_eq!(layout, h1_layout);
+    assert_eq!(actions, h1_actions);
     (layout, actions)
 }
 

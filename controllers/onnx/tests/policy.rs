@@ -156,8 +156,8 @@ fn load_for_names_the_observation_layout_in_a_mismatch() {
         "/../../embodiments/h1/h1.toml"
     ))
     .unwrap();
-    let layout = signbot::control::observation::ObservationLayout::signbot_h1();
-    let actions = signbot::control::policy::ActionConfig::signbot_h1();
+    let layout = signbot::control::observation::ObservationLayout::for_embodiment(&spec).unwrap();
+    let actions = signbot::control::policy::ActionConfig::for_embodiment(&spec).unwrap();
     let dir = temp_dir("load_for");
     let omni = write(
         &dir,

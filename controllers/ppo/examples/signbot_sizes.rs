@@ -3,7 +3,8 @@
 //! the trainer's own cost per iteration (rollout inference + 5 × 4 minibatch updates).
 //!
 //! `cargo run --release -p signbot-ppo --example signbot_sizes -- [envs] [iterations] [critic_inputs]`
-//! (`critic_inputs` 763 drops SignBot's 1448 always-zero critic inputs, rl.md §11.4).
+//! (`critic_inputs` 763 drops SignBot's 1448 always-zero critic inputs: 3 privileged
+//! explicit + 115 privileged latent + 1330 zeroed history).
 
 use std::ops::ControlFlow;
 

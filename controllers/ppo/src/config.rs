@@ -1,9 +1,11 @@
 //! Configuration: the networks, PPO's hyper-parameters and the trainer's outputs, with SignBot's
-//! values (rl.md §6–§7) as defaults.
+//! values (paper §IV-B, Table B.2; networks as SignBot's `actor_critic_mimic.py`) as defaults.
 
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
+
+use signbot::control::observation::{ResolvedLayout, Section};
 
 use crate::PpoError;
 
@@ -24,14 +26,37 @@ pub struct ActorInput {
 }
 
 impl ActorInput {
-    /// SignBot's H1 layout: `[4 × 133 history | 133 proprio | 98 demo | …]` from index 0.
-    pub fn signbot_h1() -> Self {
-        Self {
-            history_frames: 4,
-            proprio: 133,
-            demo: 98,
-            offset: 0,
-        }
+    /// The actor input of an observation layout: its first proprio section that its demo section
+    /// follows, with the history section just before it (if any) as the history frames.
+    pub fn for_layout(layout: &ResolvedLayout) -> Result<Self, PpoError> {
+        let (proprio, demo) = (layout.proprio_size(), layout.demo_size());
+        let sections = &layout.layout().sections;
+        let size = |s: &Section| match s {
+            Section::History { frames } => frames * proprio,
+            Section::Proprio => proprio,
+            Section::Demo => demo,
+            Section::Zeros { count, .. } => *count,
+        };
+        let found = sections
+            .windows(2)
+            .position(|w| matches!(w, [Section::Proprio, Section::Demo]));
+        let Some(i) = found else {
+            return Err(PpoError::config(
+                "network.actor_input",
+                &layout.layout().name,
+                "the observation layout has no proprio section followed by its demo section",
+            ));
+        };
+        let (first, history_frames) = match i.checked_sub(1).map(|h| &sections[h]) {
+            Some(Section::History { frames }) => (i - 1, *frames),
+            _ => (i, 0),
+        };
+        Ok(Self {
+            history_frames,
+            proprio,
+            demo,
+            offset: sections[..first].iter().map(size).sum(),
+        })
     }
 
     /// One past the last observation value the actor reads.
@@ -60,8 +85,8 @@ pub enum StdParam {
     Log,
 }
 
-/// The actor-critic networks (rl.md §7). ELU after every hidden layer and after every encoder
-/// layer; the actor's and critic's output layers are linear (no squashing).
+/// The actor-critic networks (SignBot's `actor_critic_mimic.py`). ELU after every hidden layer
+/// and after every encoder layer; the actor's and critic's output layers are linear (no squashing).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NetworkConfig {
     /// Where the actor's inputs are in the observation.
@@ -90,7 +115,14 @@ pub struct NetworkConfig {
 impl Default for NetworkConfig {
     fn default() -> Self {
         Self {
-            actor_input: ActorInput::signbot_h1(),
+            // SignBot's actor on its H1 observation, [4 × 133 history | 133 proprio | 98 demo | …];
+            // `ActorInput::for_layout` gives another layout's.
+            actor_input: ActorInput {
+                history_frames: 4,
+                proprio: 133,
+                demo: 98,
+                offset: 0,
+            },
             frame_encoder: vec![128, 16],
             history_features: 16,
             actor_hidden: vec![512, 256, 128],
@@ -159,7 +191,7 @@ impl Default for RewardNormalization {
     }
 }
 
-/// PPO's hyper-parameters (rl.md §6, rsl_rl's `PPO`).
+/// PPO's hyper-parameters (paper Table B.2, rsl_rl's `PPO`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PpoConfig {
     /// Steps per env per iteration (24).
@@ -420,6 +452,41 @@ impl TrainerConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_actor_input_of_the_h1_layout_is_the_default_one() {
+        use signbot::control::observation::ObservationLayout;
+        let spec = signbot::embodiment::EmbodimentSpec::from_manifest_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../embodiments/h1/h1.toml"
+        ))
+        .unwrap();
+        let mut layout = ObservationLayout::for_embodiment(&spec).unwrap();
+        let resolved = layout.resolve(spec.model()).unwrap();
+        assert_eq!(
+            ActorInput::for_layout(&resolved).unwrap(),
+            NetworkConfig::default().actor_input
+        );
+        // Without a history and after a zero slot.
+        layout.sections = vec![
+            Section::Zeros {
+                count: 5,
+                label: "pad".into(),
+            },
+            Section::Proprio,
+            Section::Demo,
+        ];
+        let a = ActorInput::for_layout(&layout.resolve(spec.model()).unwrap()).unwrap();
+        assert_eq!((a.history_frames, a.offset, a.end()), (0, 5, 5 + 133 + 98));
+        layout.sections = vec![Section::Demo, Section::Proprio];
+        let e = ActorInput::for_layout(&layout.resolve(spec.model()).unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("network.actor_input") && e.contains("signbot_h1"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn signbot_defaults_are_valid_and_errors_name_the_field() {

@@ -1,5 +1,5 @@
-//! `signbot-ppo`: a PPO trainer with SignBot's settings (rl.md §6–§7; rsl_rl's `PPO` and
-//! `OnPolicyRunner` as forked by ExBody/SignBot), for any [`VecEnv`].
+//! `signbot-ppo`: a PPO trainer with SignBot's settings (paper §IV-B, Table B.2; rsl_rl's `PPO`
+//! and `OnPolicyRunner` as forked by ExBody/SignBot), for any [`VecEnv`].
 //!
 //! * Networks ([`NetworkConfig`], ELU everywhere, no output squashing): the actor encodes each
 //!   of the `history_frames` previous proprioception frames with a shared MLP
@@ -15,8 +15,9 @@
 //!   [1e-5, 1e-2]), global gradient-norm clip 1.0, optional reward normalization
 //!   ([`RewardNormalization`]), one seeded RNG for everything.
 //! * Left out on purpose: SignBot's state estimator, privileged encoder and DAgger-style history
-//!   adaptation. SignBot's actor reads none of their outputs (rl.md §6–§7: the estimated slot
-//!   is always 0 and the latents are ignored), so they cannot change the trained policy.
+//!   adaptation. SignBot's actor reads none of their outputs (SignBot's `actor_critic_mimic.py`:
+//!   the estimated slot is always 0 and the latents are ignored), so they cannot change the
+//!   trained policy.
 //! * [`Trainer`]: `new`, `train(iterations, callback)` with [`IterationStats`] per iteration,
 //!   checkpoints (`save`/`resume`: safetensors with every parameter and Adam's moments + JSON),
 //!   `training.csv` and `reward.png`, all written atomically. Nothing is printed.
@@ -38,6 +39,8 @@
 //! * candle-nn is not used: its layer initializers draw from an unseeded thread RNG and its
 //!   optimizers keep their state private (no checkpoint), so layers, PyTorch-style
 //!   initialization and Adam are written here on candle-core (a few dozen lines).
+
+#![warn(missing_docs)]
 
 mod config;
 mod curve;

@@ -1,8 +1,9 @@
 //! A trained lower body on disk: `lower_body.json` (what the policy reads, how its actions become
 //! targets, the base under them) beside the policy file. `signbot train` writes it; `signbot run`,
-//! `signbot eval`, `signbot chat` and the examples load it with [`load_lower_body`].
+//! `signbot eval`, `signbot chat` and the examples load it with [`load_lower_body`], and find an
+//! embodiment's default one with [`find_policy`].
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +49,63 @@ pub fn has_lower_body(dir: &Path) -> bool {
     dir.join(LOWER_BODY_FILE).is_file()
 }
 
+/// The environment variable listing where trained lower bodies are (`:`-separated, `;` on
+/// Windows): each entry is a policy directory or a folder of them, one `<embodiment>/` each.
+pub const POLICY_PATH_ENV: &str = "SIGNBOT_POLICY_PATH";
+
+/// The folder of trained lower bodies (one `<embodiment>/` each) searched for beside the
+/// executable, as the repository's `policies/`.
+pub const POLICIES_DIR: &str = "policies";
+
+/// How many directories above the executable's own are searched for [`POLICIES_DIR`]: three
+/// reach a checkout's root from `target/<profile>/deps/` and `target/<profile>/examples/`.
+pub const EXECUTABLE_ANCESTORS: usize = 3;
+
+/// The places [`find_policy`] searches, in order: the entries of [`POLICY_PATH_ENV`], then
+/// [`POLICIES_DIR`] in the running executable's directory and in the [`EXECUTABLE_ANCESTORS`]
+/// directories above it.
+pub fn policy_search_path() -> Vec<PathBuf> {
+    let mut places: Vec<PathBuf> = std::env::var_os(POLICY_PATH_ENV)
+        .map(|v| {
+            std::env::split_paths(&v)
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        })
+        .unwrap_or_default();
+    if let Some(dir) = std::env::current_exe()
+        .ok()
+        .as_deref()
+        .and_then(Path::parent)
+    {
+        places.extend(
+            dir.ancestors()
+                .take(1 + EXECUTABLE_ANCESTORS)
+                .map(|d| d.join(POLICIES_DIR)),
+        );
+    }
+    places
+}
+
+/// The directory of `embodiment`'s default trained lower body: the first place of
+/// [`policy_search_path`] that holds one (so a checkout's `target/release/signbot` finds the
+/// repository's `policies/h1`, and an installed binary the `policies/` installed beside it).
+/// `None` when no place does; what then stands in for the policy is the caller's choice.
+pub fn find_policy(embodiment: &str) -> Option<PathBuf> {
+    find_policy_in(embodiment, &policy_search_path())
+}
+
+/// [`find_policy`] over the given places: a place is the policy directory itself when its
+/// `lower_body.json` is for `embodiment`, else its `<embodiment>/` sub-directory is tried.
+pub fn find_policy_in(embodiment: &str, places: &[PathBuf]) -> Option<PathBuf> {
+    places.iter().find_map(|place| {
+        if LowerBodyFile::read(place).is_ok_and(|f| f.embodiment == embodiment) {
+            return Some(place.clone());
+        }
+        let dir = place.join(embodiment);
+        has_lower_body(&dir).then_some(dir)
+    })
+}
+
 /// The trained lower body in `dir` (its `lower_body.json` and policy file) for `spec`: the
 /// policy, its observation layout and action mapping, on its base (if it is a residual policy).
 /// A policy trained for another embodiment is refused with both names.
@@ -75,4 +133,79 @@ pub fn load_lower_body(
         Some(base) => Box::new(lower.with_base(base)),
         None => Box::new(lower),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped H1 description: a real `lower_body.json` to copy into the search places.
+    const H1_LOWER_BODY: &str = include_str!("../../../policies/h1/lower_body.json");
+
+    fn policy_dir_in(parent: &Path, name: &str) -> PathBuf {
+        let dir = parent.join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(LOWER_BODY_FILE), H1_LOWER_BODY).unwrap();
+        dir
+    }
+
+    #[test]
+    fn find_policy_takes_the_first_place_with_the_embodiment_folder() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (first, second, empty) = (
+            tmp.path().join("first"),
+            tmp.path().join("second"),
+            tmp.path().join("empty"),
+        );
+        let h1 = policy_dir_in(&second, "h1");
+        policy_dir_in(&first, "other");
+        let places = [empty.clone(), first.clone(), second.clone()];
+        assert_eq!(find_policy_in("h1", &places), Some(h1));
+        let found_first = policy_dir_in(&first, "h1");
+        assert_eq!(find_policy_in("h1", &places), Some(found_first));
+        assert_eq!(find_policy_in("w1", &places), None);
+        assert_eq!(find_policy_in("h1", &[empty]), None);
+    }
+
+    #[test]
+    fn find_policy_takes_a_policy_directory_only_for_its_own_embodiment() {
+        let tmp = tempfile::tempdir().unwrap();
+        // A directory written by `signbot train --embodiment h1 --out trained/`.
+        let trained = policy_dir_in(tmp.path(), "trained");
+        let places = [trained.clone()];
+        assert_eq!(find_policy_in("h1", &places), Some(trained.clone()));
+        assert_eq!(find_policy_in("w1", &places), None);
+        let w1 = policy_dir_in(&trained, "w1");
+        assert_eq!(find_policy_in("w1", &places), Some(w1));
+    }
+
+    #[test]
+    fn policy_search_path_ends_with_policies_beside_the_executable_and_above_it() {
+        let exe_dir = std::env::current_exe()
+            .unwrap()
+            .parent()
+            .unwrap()
+            .to_owned();
+        let beside: Vec<PathBuf> = exe_dir
+            .ancestors()
+            .take(1 + EXECUTABLE_ANCESTORS)
+            .map(|d| d.join(POLICIES_DIR))
+            .collect();
+        let places = policy_search_path();
+        assert!(places.ends_with(&beside), "{places:?}");
+        // Unit tests run from target/<profile>/deps: with the target directory in the checkout
+        // (no CARGO_TARGET_DIR elsewhere), the repository's policies/ is one of the places.
+        let checkout = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../..")
+            .canonicalize()
+            .unwrap();
+        if exe_dir.canonicalize().unwrap().starts_with(&checkout) {
+            assert!(
+                find_policy_in("h1", &beside).is_some_and(
+                    |d| d.canonicalize().unwrap() == checkout.join(POLICIES_DIR).join("h1")
+                ),
+                "{places:?}"
+            );
+        }
+    }
 }

@@ -79,26 +79,32 @@ pub struct SimEnvConfig {
 }
 
 impl SimEnvConfig {
-    /// SignBot's training setup for H1: reference-state starts, SignBot's rewards, pushes and
-    /// randomization, observation noise, 11 actions.
-    pub fn signbot_h1(spec: &EmbodimentSpec, num_envs: usize, seed: u64) -> Self {
-        let mut episode = EpisodeConfig::for_embodiment(spec);
+    /// SignBot's training setup for an embodiment: reference-state starts, SignBot's rewards,
+    /// termination and pushes, observation noise, no base under the actions; the observation
+    /// layout, actions and randomization of the embodiment's manifest (its `[policy]` tables,
+    /// derived from its groups where it has none), whose errors this returns.
+    pub fn signbot(
+        spec: &EmbodimentSpec,
+        num_envs: usize,
+        seed: u64,
+    ) -> Result<Self, ControlError> {
+        let mut episode = EpisodeConfig::for_embodiment(spec)?;
         episode.start = StartPose::Reference;
         episode.termination = Termination::signbot(spec);
         episode.record_trajectory = false;
         episode.pushes = Some(Pushes::signbot());
-        episode.randomization = Some(Randomization::signbot_h1());
-        Self {
+        episode.randomization = Some(Randomization::for_embodiment(spec)?);
+        Ok(Self {
             num_envs,
             episode,
             max_episode_seconds: 50.0,
             min_episode_seconds: 1.0,
-            action: ActionConfig::signbot_h1(),
+            action: ActionConfig::for_embodiment(spec)?,
             base: LowerBase::DefaultPose,
             tracker: TrackerConfig::default(),
             observation_noise: true,
             seed,
-        }
+        })
     }
 }
 

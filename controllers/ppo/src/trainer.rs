@@ -121,7 +121,7 @@ struct Rollout {
     dones: Vec<bool>,
 }
 
-/// The PPO trainer (rsl_rl's `OnPolicyRunner` + `PPO`, rl.md §6) for a [`VecEnv`].
+/// The PPO trainer (rsl_rl's `OnPolicyRunner` + `PPO`, paper Table B.2) for a [`VecEnv`].
 ///
 /// Each [`train`](Self::train) call resets the env and starts fresh episodes; every iteration
 /// collects `steps_per_env` steps from every env, computes GAE, runs `epochs × minibatches` Adam

@@ -2,6 +2,8 @@
 //! the embodiment loads wherever the binary runs. See this crate's README for the sources of
 //! every figure and the assumptions made.
 
+#![warn(missing_docs)]
+
 use signbot_core::embodiment::{EmbodimentSpec, ManifestEmbodiment, ManifestError};
 
 /// The embodiment's name.

@@ -1,7 +1,8 @@
 //! The H1 description (`h1.urdf`, written by `scripts/embodiments/gen_h1.py`) against the reference
-//! figures of h1.md: the joint table (§2, §5), the v1 inertials (§3.1, §5), the 55-DoF order (§6),
-//! left/right mirror symmetry and the derived geometry (§9). The figures are copied here; nothing
-//! is read from outside the crate.
+//! figures of its upstream sources (tags as in `embodiments/h1/README.md`): the joint table
+//! (UR-v1 = SB `h1.urdf`, SB `h1_linker_extrawrist.urdf`), the v1 inertials, the 55-DoF order (SB's
+//! Isaac Gym order), left/right mirror symmetry and the geometry derived from them. The figures are
+//! copied here; nothing is read from outside the crate.
 
 // The figures are copied digit for digit: -3.14 and 1.57080 are published limits and angles, not
 // approximations of π to be replaced by the constants.
@@ -73,8 +74,9 @@ const Z: [f64; 3] = [0.0, 0.0, 1.0];
 const R0: [f64; 3] = [0.0; 3];
 const FOREARM_ROLL: f64 = 3.0543261909900767;
 
-/// h1.md §2 (19 body joints and the fixed sensor frames, UR-v1 = SB, hip pitch [-3.14, 2.53]) and
-/// §5 (the SignBot arm extension, both sides, and the Linker palm mounts).
+/// UR-v1 `h1.urdf` (19 body joints and the fixed sensor frames, UR-v1 = SB, hip pitch
+/// [-3.14, 2.53]) and SB `h1_linker_extrawrist.urdf` (the SignBot arm extension, both sides, and
+/// the Linker palm mounts).
 #[rustfmt::skip]
 const JOINTS: &[Row] = &[
     rev("left_hip_yaw_joint", "pelvis", "left_hip_yaw_link", [0.0, 0.0875, -0.1742], R0, Z, (-0.43, 0.43, 200.0, 23.0)),
@@ -101,7 +103,7 @@ const JOINTS: &[Row] = &[
     fixed("d435_left_imager_joint", "torso_link", "d435_left_imager_link", [0.10848474394, 0.0175, 0.69317107367], [-2.45735, 0.0, -1.57080]),
     fixed("d435_rgb_module_joint", "torso_link", "d435_rgb_module_link", [0.10848474394, 0.0325, 0.69317107367], [-2.45735, 0.0, -1.57080]),
     fixed("mid360_joint", "torso_link", "mid360_link", [0.04729990180, 0.0, 0.67492878653], [0.0, 0.243124, 0.0]),
-    // §5
+    // SignBot's arm extension (SB `h1_linker_extrawrist.urdf`)
     rev("left_hand_joint", "left_elbow_link", "left_hand_link", [0.2605, 0.0, -0.0185], R0, X, (-FOREARM_ROLL, FOREARM_ROLL, 6.0, 12.0)),
     fixed("L_wrist_base_link_joint", "left_hand_link", "left_wrist_base_link", [0.01, 0.0, 0.0], [0.0, 1.57, 0.0]),
     rev("left_wrist_joint0", "left_wrist_base_link", "left_wrist_link0", [0.0, 0.0, 0.10255], R0, X, (-2.618, 2.618, 100.0, 1.0)),
@@ -114,7 +116,7 @@ const JOINTS: &[Row] = &[
     fixed("R_base_link_joint", "right_wrist_link1", "R_base_link", [0.0, 0.0, 0.025], [0.0, 0.0, 1.57]),
 ];
 
-/// h1.md §6: SignBot's Isaac Gym DoF order of the 55-DoF model.
+/// SignBot's Isaac Gym DoF order of the 55-DoF model (SB `legged_robot_hand.py`'s DoF names).
 #[rustfmt::skip]
 const DOF_ORDER: [&str; 55] = [
     "left_hip_yaw_joint", "left_hip_roll_joint", "left_hip_pitch_joint", "left_knee_joint", "left_ankle_joint",
@@ -132,11 +134,12 @@ const DOF_ORDER: [&str; 55] = [
     "thumb_joint1", "thumb_joint3", "thumb_joint4",
 ];
 
-/// link, mass, CoM, [ixx, iyy, izz, ixy, ixz, iyz]: h1.md §3.1 (v1) and §5.
+/// link, mass, CoM, [ixx, iyy, izz, ixy, ixz, iyz]: UR-v1 `h1.urdf` and SB
+/// `h1_linker_extrawrist.urdf`.
 type InertialRow = (&'static str, f64, [f64; 3], [f64; 6]);
 
-/// h1.md §3.1, except the elbows: SignBot keeps the 0.723 kg v1 link but with the UR
-/// `h1_with_hand.urdf` tensor (h1.md §1, "SB elbow tensor").
+/// UR-v1 `h1.urdf` (51.601 kg), except the elbows: SignBot keeps the 0.723 kg v1 link but with the
+/// UR `h1_with_hand.urdf` tensor (ixx 0.00049639, as SB's `h1_linker_extrawrist.urdf`).
 #[rustfmt::skip]
 const BODY_INERTIALS: &[InertialRow] = &[
     ("pelvis", 5.39, [-0.0002, 4E-05, -0.04522], [0.044582, 0.0082464, 0.049021, 8.7034E-05, -1.9893E-05, 4.021E-06]),
@@ -161,7 +164,8 @@ const BODY_INERTIALS: &[InertialRow] = &[
     ("right_elbow_link", 0.723, [0.164862, -0.000118, -0.015734], [0.00049639, 0.006456355, 0.006450997, 3.3971e-05, 0.000316026, -4.929e-06]),
 ];
 
-/// h1.md §5 extension inertials (the wrist links are identical on both sides, not mirrored).
+/// SB `h1_linker_extrawrist.urdf` extension inertials (the wrist links are identical on both
+/// sides, not mirrored).
 #[rustfmt::skip]
 const EXTENSION_INERTIALS: &[InertialRow] = &[
     ("left_hand_link", 0.014, [0.003993, -0.000094, 0.0], [3.449e-06, 1.917e-06, 1.932e-06, 6e-09, 0.0, 0.0]),
@@ -355,11 +359,11 @@ fn mirror_sign(axis: &Vector3<f64>) -> f64 {
     }
 }
 
-/// How far LinkerBot's left hand (its own model, linker_hand.md §2.2) is from the mirror image of
-/// the right one [m]: every link within 4 mm at the zero pose (the thumb metacarpal), the four
-/// fingers within 3 mm at any configuration. The left `thumb_joint1` axis is the palm z axis while
-/// the right one is tilted by 0.15521 rad, so the thumbs diverge (up to ~2.4 cm at the tip) once
-/// the thumb yaws; the thumb is therefore compared at the zero pose only.
+/// How far LinkerBot's left hand (its own model, LS `linker_hand_l20_8_left.urdf`) is from the
+/// mirror image of the right one [m]: every link within 4 mm at the zero pose (the thumb
+/// metacarpal), the four fingers within 3 mm at any configuration. The left `thumb_joint1` axis is
+/// the palm z axis while the right one is tilted by 0.15521 rad, so the thumbs diverge (up to
+/// ~2.4 cm at the tip) once the thumb yaws; the thumb is therefore compared at the zero pose only.
 const HAND_MIRROR_AT_ZERO: f64 = 4.5e-3;
 const FINGER_MIRROR: f64 = 3.5e-3;
 
@@ -402,7 +406,7 @@ fn left_and_right_are_mirror_images() {
         let t = &m.links()[m.link_id(&tn).unwrap_or_else(|| panic!("no link {tn}"))];
         let (a, b) = (&l.inertial, &t.inertial);
         if l.name == "L_base_link" {
-            // The two Linker palms differ (0.1165 vs 0.1233 kg, linker_hand.md §2.5).
+            // The two Linker palms differ (0.1165 vs 0.1233 kg, LS = SB inertials).
             continue;
         }
         if in_left_hand(&l.name) {
@@ -412,7 +416,7 @@ fn left_and_right_are_mirror_images() {
         }
         assert_eq!(a.mass, b.mass, "{} mass", l.name);
         if l.name.starts_with("left_wrist_") {
-            // SignBot uses the same wrist inertials on both sides (h1.md §5).
+            // SignBot uses the same wrist inertials on both sides (SB `h1_linker_extrawrist.urdf`).
             assert_eq!(a.origin.translation, b.origin.translation, "{}", l.name);
         } else {
             let c = mirror() * a.origin.translation;
@@ -471,7 +475,7 @@ fn forward_kinematics_at_mirrored_configurations_is_mirrored() {
 #[test]
 fn total_mass_is_signbots() {
     let m = model();
-    // h1.md §5: 51.601 (v1 body) + 2 × 0.17665 (hand_link + wrist) + the two palms + 2 × 0.0822.
+    // 51.601 (v1 body) + 2 × 0.17665 (hand_link + wrist) + the two palms + 2 × 0.0822.
     assert_close("total mass", m.total_mass(), 52.359, 0.01);
     let body: f64 = BODY_INERTIALS
         .iter()
@@ -545,9 +549,10 @@ fn pelvis_height_at_the_default_pose_is_0_9730() {
         lowest.push(min);
     }
     assert_close("left vs right sole", lowest[0], lowest[1], 1e-12);
-    // The pelvis is at the origin, so the pelvis height above flat feet is -min z (h1.md §9).
+    // The pelvis is at the origin, so the pelvis height above flat feet is -min z
+    // (0.9730 m with box soles 0.062 m below the ankle joint).
     assert_close("pelvis height", -lowest[0], 0.9730, 5e-5);
-    // Ankle directly below the hip-pitch axis (h1.md §9).
+    // Ankle directly below the hip-pitch axis (0.4 m thigh and shank, ±0.4 rad from the vertical).
     let hip = pose(&m, &q, "left_hip_pitch_link").translation;
     let ankle = pose(&m, &q, "left_ankle_link").translation;
     assert_close("ankle below hip pitch (x)", ankle.x, hip.x, 1e-12);
@@ -564,7 +569,7 @@ fn derived_arm_geometry_matches_h1_md() {
     let q = m.neutral_configuration();
     let q = q.as_slice();
     // (link, position in the torso = pelvis frame at zero pose, tolerance = half a unit of the
-    // last published digit), h1.md §9.
+    // last published digit), computed from the joint table above.
     let table: &[(&str, [f64; 3], f64)] = &[
         ("left_hip_yaw_link", [0.0, 0.0875, -0.1742], 5e-7),
         ("left_hip_pitch_link", [0.039468, 0.20286, -0.1742], 5e-7),
@@ -597,7 +602,7 @@ fn derived_arm_geometry_matches_h1_md() {
     assert_close("shoulder width", shoulders.norm(), 0.42706, 5e-6);
     let upper_arm = pose(&m, q, "left_elbow_link").translation
         - pose(&m, q, "left_shoulder_roll_link").translation;
-    // 0.3328146 exactly; h1.md rounds it to 0.33282.
+    // 0.3328146 exactly, checked to five digits (0.33282).
     assert_close("upper arm", upper_arm.norm(), 0.33282, 1e-5);
     let forearm =
         pose(&m, q, "left_hand_link").translation - pose(&m, q, "left_elbow_link").translation;
@@ -618,7 +623,8 @@ fn derived_arm_geometry_matches_h1_md() {
 
 #[test]
 fn fingertips_in_the_right_palm_frame_match_linker_hand_md() {
-    // linker_hand.md §2.4, zero pose, right palm frame.
+    // Zero pose, right palm frame (Pinocchio forward kinematics of LS
+    // `linker_hand_l20_8_right.urdf`).
     let m = model();
     let q = m.neutral_configuration();
     let q = q.as_slice();
@@ -661,7 +667,8 @@ fn keypoint_and_sensor_frames_exist() {
 
 #[test]
 fn manifest_t_pose_puts_the_arms_straight_out_sideways() {
-    // h1.toml [retarget.body] tpose: shoulder roll ±90° about x, elbows +90° about y (h1.md §10).
+    // h1.toml [retarget.body] tpose: shoulder roll ±90° about x, elbows +90° about y (ExBody's
+    // `generate_h1_humanoid_tpose.py`).
     let m = model();
     let mut q = m.neutral_configuration();
     for (name, v) in [

@@ -2,6 +2,8 @@
 //! right, and the full L20 with its mimic joints, each on a fixed base. Authored URDFs and their
 //! manifests are embedded in the crate. See this crate's README for the sources and assumptions.
 
+#![warn(missing_docs)]
+
 use signbot_core::embodiment::{EmbodimentSpec, ManifestError};
 
 /// Right L20_8 URDF.

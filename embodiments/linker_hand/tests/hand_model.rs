@@ -1,7 +1,9 @@
 //! The Linker hand descriptions (written by `scripts/embodiments/linker_hand.py`) against the
-//! reference figures of linker_hand.md: the L20_8 joint tables of SignBot's hands (§2.1, §2.2), the
-//! 15-DoF order (§2.3), the zero-pose and test-pose fingertip positions (§2.4), the link inertials
-//! (§2.5) and the full L20 with its mimic joints (§3). The figures are copied here.
+//! figures of their upstream sources (tags as in `embodiments/linker_hand/README.md`): the L20_8
+//! joint tables of SignBot's hands (LS `linker_hand_l20_8_{right,left}.urdf`), the 15-DoF order,
+//! the zero-pose and test-pose fingertip positions (Pinocchio forward kinematics), the link
+//! inertials (LS = SB) and the full L20 with its mimic joints (LS `isaac_gym_urdf/l20`). The
+//! figures are copied here.
 
 // The figures are copied digit for digit from the published tables (1.57 is a published limit, not
 // an approximation of π/2).
@@ -82,7 +84,8 @@ type L20Row = (
     Option<(&'static str, f64)>,
 );
 
-/// linker_hand.md §2.1: SignBot's right L20_8 (joint types as SignBot, link names `*_Link*`).
+/// LS `linker_hand_l20_8_right.urdf`: SignBot's right L20_8 (joint types as SignBot, link names
+/// `*_Link*`).
 #[rustfmt::skip]
 const L20_8_RIGHT: &[Row] = &[
     fixed("thumb_joint0", "base_link", "thumb_Link0", [-0.0025189, 0.0050821, 0.052292], [0.0, 0.0, 0.0]),
@@ -112,7 +115,8 @@ const L20_8_RIGHT: &[Row] = &[
     rev("little_joint3", "little_Link2", "little_Link3", [0.0084126, 0.0056405, 0.03069], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], (0.0, 1.57, 100.0, 1.0)),
     fixed("little_joint4", "little_Link3", "little_Link4", [-0.013709, -0.0073962, 0.024981], [0.0, -0.15519, 0.0]),
 ];
-/// linker_hand.md §2.2: SignBot's left L20_8 (LinkerBot's left model; tip joint `thumb_joint5`).
+/// LS `linker_hand_l20_8_left.urdf`: SignBot's left L20_8 (LinkerBot's left model; tip joint
+/// `thumb_joint5`).
 #[rustfmt::skip]
 const L20_8_LEFT: &[Row] = &[
     fixed("thumb_joint0", "base_link", "thumb_Link0", [-0.0025188, -0.0050821, 0.052292], [0.0, 0.0, 0.0]),
@@ -142,7 +146,7 @@ const L20_8_LEFT: &[Row] = &[
     rev("little_joint3", "little_Link2", "little_Link3", [0.0084126, -0.0012, 0.03069], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], (0.0, 1.57, 100.0, 1.0)),
     fixed("little_joint4", "little_Link3", "little_Link4", [-0.013709, 0.0063957, 0.024981], [0.0, 0.0, 0.0]),
 ];
-/// linker_hand.md §2.5, right.
+/// Link inertials, right (LS = SB).
 #[rustfmt::skip]
 const INERTIALS_RIGHT: &[InertialRow] = &[
     ("base_link", 0.123326285498226, [-0.0113061025809223, -0.0038055663763316, 0.0873913681156815], [0.000200721355311298, 0.000118741818559205, 0.000108127471443593, 4.12865830580894E-07, 9.96838692736699E-06, -1.60977236510246E-06]),
@@ -173,7 +177,7 @@ const INERTIALS_RIGHT: &[InertialRow] = &[
     ("little_Link3", 0.00356155185691266, [-0.00677471782061762, -0.00820933218971997, 0.00971466112687147], [2.41602632864327E-07, 2.43508952275062E-07, 1.21622281735752E-07, 3.45735490646533E-12, 3.31631270866061E-08, -4.57284167436758E-12]),
     ("little_Link4", 1.57079632679489E-06, [0.0, -0.001, 0.0], [6.21773546022976E-13, 1.96349540849362E-13, 6.21773546022976E-13, 1.19902072861388E-28, -6.31088724176809E-30, 2.05474143236594E-27]),
 ];
-/// linker_hand.md §2.5, left.
+/// Link inertials, left (LS = SB).
 #[rustfmt::skip]
 const INERTIALS_LEFT: &[InertialRow] = &[
     ("base_link", 0.116519983042262, [-0.0102819628820777, 0.00352641851193297, 0.0845625151460371], [0.00019944210307509, 0.000117228286374775, 0.000108619139525183, -7.05605431038632E-07, 9.49122643259644E-06, 1.03483331654002E-06]),
@@ -204,7 +208,7 @@ const INERTIALS_LEFT: &[InertialRow] = &[
     ("little_Link3", 0.00356224402551602, [-0.00677506040423783, 0.00520857144001198, 0.00971672722898123], [2.41702539339338E-07, 2.4360638310237E-07, 1.21622671153383E-07, -5.71262968317265E-12, 3.31883161328461E-08, 3.64198152666006E-12]),
     ("little_Link4", 1.57079632679489E-06, [1.88221978281167E-09, -0.000999999999998211, -1.53488333154428E-14], [6.21773546021469E-13, 1.96349540850869E-13, 6.21773546022976E-13, 8.00741478549952E-19, 1.22814444842727E-29, -6.5249857565379E-24]),
 ];
-/// linker_hand.md §3: the L20 right hand (origins as the L20_8; every joint revolute).
+/// LS `isaac_gym_urdf/l20/right`: the L20 right hand (origins as the L20_8; every joint revolute).
 #[rustfmt::skip]
 const L20_RIGHT: &[L20Row] = &[
     ("thumb_joint0", [1.0, 0.0, 0.0], -0.297, 0.683, None),
@@ -230,7 +234,8 @@ const L20_RIGHT: &[L20Row] = &[
     ("little_joint3", [0.0, 1.0, 0.0], 0.0, 1.15, Some(("little_joint2", 1.06399))),
 ];
 
-/// linker_hand.md §2.3: the DoF order of one hand (children sorted by name, depth first).
+/// SignBot's DoF order of one hand (Isaac Gym and Pinocchio agree: children sorted by name, depth
+/// first).
 const DOF_ORDER: [&str; 15] = [
     "index_joint1",
     "index_joint2",
@@ -374,7 +379,7 @@ fn l20_8_left_matches_the_tables() {
 #[test]
 fn right_fingertips_match_linker_hand_md() {
     let m = load(RIGHT);
-    // §2.4, all joints 0 (5 digits).
+    // Pinocchio forward kinematics of LS `linker_hand_l20_8_right.urdf`, all joints 0 (5 digits).
     let zero: [[f64; 3]; 5] = [
         [0.02313, 0.14328, 0.11301],
         [-0.02349, 0.02725, 0.25476],
@@ -480,7 +485,7 @@ fn l20_has_16_dof_and_the_published_mimic_joints() {
             None => assert!(j.mimic.is_none() && j.dof.is_some(), "{name}"),
         }
     }
-    // The L20 and the L20_8 share every joint origin (§1).
+    // The L20 and the L20_8 share every joint origin (LS files).
     let l20_8 = load(RIGHT);
     for j in m.joints() {
         let k = &l20_8.joints()[l20_8.joint_id(&j.name).unwrap()];

@@ -29,7 +29,8 @@ fn bench_lower(c: &mut Criterion, name: &str, lower: Box<dyn LowerBodyController
     let tracker = ReferenceTracker::new(&spec, &TrackerConfig::default()).unwrap();
     let mut controller =
         DecoupledController::new(Box::new(tracker), lower, spec.default_pose()).unwrap();
-    let mut builder = ObservationBuilder::new(&ObservationLayout::signbot_h1(), &spec).unwrap();
+    let layout = ObservationLayout::for_embodiment(&spec).expect("the H1 manifest's layout");
+    let mut builder = ObservationBuilder::new(&layout, &spec).unwrap();
     let mut state = RobotState::zeros(model.nq(), model.nv(), dof, 2);
     state.q = spec.default_configuration();
     let mut reference = ReferenceSample::zeros(dof, spec.keypoints().len());

@@ -38,3 +38,14 @@ pub enum ControlError {
     #[error(transparent)]
     Sim(#[from] signbot_core::sim::SimError),
 }
+
+impl ControlError {
+    /// `what` could not be read from an embodiment manifest's `[policy]` table; the detail is
+    /// the manifest error, which names the file and the table.
+    pub fn from_manifest(what: &str, error: signbot_core::embodiment::ManifestError) -> Self {
+        Self::InvalidConfig {
+            what: what.into(),
+            detail: error.to_string(),
+        }
+    }
+}

@@ -9,6 +9,8 @@
 //! Both traits are small and object-safe; beside each sits a trivial implementation
 //! ([`PdStand`] for the lower body, [`tracker::ReferenceTracker`] for the upper body).
 
+#![warn(missing_docs)]
+
 mod balance;
 mod decoupled;
 mod error;

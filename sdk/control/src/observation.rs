@@ -1,19 +1,18 @@
 //! Policy observations: a layout described by data (so an externally trained policy's can be
 //! matched) and a builder that assembles it each control tick.
 //!
-//! The default is SignBot's H1 layout (rl.md §3): 2211 values =
-//! `[4 previous proprioception frames (532) | proprioception (133) | reference "demo" (98) |
-//! privileged explicit, always 0 (3) | privileged latent, always 0 (115) | 10-frame history, zeroed (1330)]`.
-//! Proprioception = `[ω_b·0.25, roll, pitch, sin(ψ−ψ̂), cos(ψ−ψ̂), q−q0 (55), q̇·0.05 (55),
-//! last raw action (11), −0.5 contact placeholder (2), g_b]`; the demo block is the reference
-//! 0.1 s ahead.
+//! An embodiment's layout is its manifest's `[policy.observation]` table
+//! ([`ObservationLayout::for_embodiment`]); `embodiments/h1/h1.toml` holds SignBot's for H1, 2211
+//! values = `[4 previous proprioception frames | proprioception | reference "demo" | zero slots]`.
+//! A robot without one gets [`ObservationLayout::generic`], the same structure from its groups
+//! and keypoints.
 
 use nalgebra::Vector3;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::{ControlError, ControlInput};
-use signbot_core::embodiment::{EmbodimentSpec, JointGroup};
+use signbot_core::embodiment::{EmbodimentSpec, JointGroup, PolicyEntry};
 use signbot_core::kinematics;
 use signbot_core::model::{ModelData, RobotModel};
 use signbot_core::rotation::{quat_from_xyzw, roll_pitch_yaw};
@@ -122,6 +121,7 @@ pub enum Section {
 
 /// An observation layout: sections, the proprioception and demo blocks, clipping.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ObservationLayout {
     /// Name (for reports).
     pub name: String,
@@ -138,130 +138,16 @@ pub struct ObservationLayout {
 }
 
 impl ObservationLayout {
-    /// SignBot's layout for the 55-DoF H1 (rl.md §3.1–3.3): 2211 values, 11 actions.
-    pub fn signbot_h1() -> Self {
-        let s = |x: &[&str]| x.iter().map(|n| n.to_string()).collect::<Vec<_>>();
-        let fingers = |p: &str| {
-            [
-                "index_joint1",
-                "index_joint2",
-                "index_joint3",
-                "little_joint1",
-                "little_joint2",
-                "little_joint3",
-                "middle_joint1",
-                "middle_joint2",
-                "middle_joint3",
-                "ring_joint1",
-                "ring_joint2",
-                "ring_joint3",
-                "thumb_joint1",
-                "thumb_joint3",
-                "thumb_joint4",
-            ]
-            .iter()
-            .map(|n| format!("{p}{n}"))
-            .collect::<Vec<_>>()
-        };
-        let mut hands = fingers("L_");
-        hands.extend(fingers(""));
-        Self {
-            name: "signbot_h1".into(),
-            sections: vec![
-                Section::History { frames: 4 },
-                Section::Proprio,
-                Section::Demo,
-                Section::Zeros {
-                    count: 3,
-                    label: "privileged explicit (0·v_b)".into(),
-                },
-                Section::Zeros {
-                    count: 115,
-                    label: "privileged latent (zeroed)".into(),
-                },
-                Section::Zeros {
-                    count: 1330,
-                    label: "10-frame history (zeroed)".into(),
-                },
-            ],
-            proprio: vec![
-                ProprioTerm::AngularVelocity {
-                    scale: 0.25,
-                    noise: 0.15,
-                },
-                ProprioTerm::RollPitch { noise: 0.1 },
-                ProprioTerm::YawErrorSinCos,
-                ProprioTerm::JointPositions {
-                    scale: 1.0,
-                    noise: 0.005,
-                },
-                ProprioTerm::JointVelocities {
-                    scale: 0.05,
-                    noise: 0.075,
-                },
-                ProprioTerm::LastAction,
-                ProprioTerm::Constant {
-                    value: -0.5,
-                    count: 2,
-                },
-                ProprioTerm::ProjectedGravity { noise: 0.025 },
-            ],
-            demo: vec![
-                DemoTerm::JointPositions {
-                    dofs: s(&[
-                        "left_hip_yaw_joint",
-                        "left_hip_roll_joint",
-                        "left_hip_pitch_joint",
-                        "left_knee_joint",
-                        "right_hip_yaw_joint",
-                        "right_hip_roll_joint",
-                        "right_hip_pitch_joint",
-                        "right_knee_joint",
-                        "torso_joint",
-                        "left_shoulder_pitch_joint",
-                        "left_shoulder_roll_joint",
-                        "left_shoulder_yaw_joint",
-                        "left_elbow_joint",
-                        "left_hand_joint",
-                        "right_shoulder_pitch_joint",
-                        "right_shoulder_roll_joint",
-                        "right_shoulder_yaw_joint",
-                        "right_elbow_joint",
-                        "right_hand_joint",
-                    ]),
-                },
-                DemoTerm::RootLinearVelocity,
-                DemoTerm::RootAngularVelocity,
-                DemoTerm::RootRollPitch,
-                DemoTerm::RootHeight,
-                DemoTerm::KeyBodies {
-                    links: s(&[
-                        "left_hip_yaw_link",
-                        "left_knee_link",
-                        "left_ankle_link",
-                        "right_hip_yaw_link",
-                        "right_knee_link",
-                        "right_ankle_link",
-                        "left_shoulder_pitch_link",
-                        "left_elbow_link",
-                        "left_hand_link",
-                        "right_shoulder_pitch_link",
-                        "right_elbow_link",
-                        "right_hand_link",
-                    ]),
-                },
-                DemoTerm::JointPositions { dofs: hands },
-                DemoTerm::JointPositions {
-                    dofs: s(&[
-                        "left_wrist_joint0",
-                        "left_wrist_joint1",
-                        "right_wrist_joint0",
-                        "right_wrist_joint1",
-                    ]),
-                },
-            ],
-            actions: 11,
-            clip: 100.0,
+    /// The embodiment's layout: its manifest's `[policy.observation]` table, else
+    /// [`generic`](Self::generic). A table that is not a layout is an error naming the manifest
+    /// and the table.
+    pub fn for_embodiment(spec: &EmbodimentSpec) -> Result<Self, ControlError> {
+        match spec
+            .policy_entry(PolicyEntry::Observation)
+            .map_err(|e| ControlError::from_manifest("observation layout", e))?
+        {
+            Some(layout) => Ok(layout),
+            None => Ok(Self::generic(spec)),
         }
     }
 
@@ -277,8 +163,6 @@ impl ObservationLayout {
                 .map(|&d| dof_names[d].to_owned())
                 .collect::<Vec<_>>()
         };
-        let mut layout = Self::signbot_h1();
-        layout.name = format!("generic_{}", spec.name());
         let mut tracked = of(&[
             JointGroup::Legs,
             JointGroup::Torso,
@@ -302,7 +186,7 @@ impl ObservationLayout {
             .map(|k| model.links()[k.link].name.clone())
             .collect();
         links.dedup();
-        layout.demo = vec![
+        let demo = vec![
             DemoTerm::JointPositions { dofs: tracked },
             DemoTerm::RootLinearVelocity,
             DemoTerm::RootAngularVelocity,
@@ -316,7 +200,14 @@ impl ObservationLayout {
                 dofs: of(&[JointGroup::LeftWrist, JointGroup::RightWrist]),
             },
         ];
-        layout.actions = spec.group(JointGroup::Legs).len() + spec.group(JointGroup::Torso).len();
+        let mut layout = Self {
+            name: format!("generic_{}", spec.name()),
+            sections: Vec::new(),
+            proprio: signbot_proprioception(),
+            demo,
+            actions: spec.group(JointGroup::Legs).len() + spec.group(JointGroup::Torso).len(),
+            clip: 100.0,
+        };
         let proprio = layout.proprio_size(model.dof());
         layout.sections = vec![
             Section::History { frames: 4 },
@@ -419,6 +310,34 @@ impl ObservationLayout {
             size,
         })
     }
+}
+
+/// SignBot's proprioception frame, which names no joint: ω_b·0.25, roll and pitch, sin and cos
+/// of the yaw error, q − q0, q̇·0.05, the last action, the −0.5 × 2 foot-contact placeholder and
+/// g_b, with SignBot's training noise.
+fn signbot_proprioception() -> Vec<ProprioTerm> {
+    vec![
+        ProprioTerm::AngularVelocity {
+            scale: 0.25,
+            noise: 0.15,
+        },
+        ProprioTerm::RollPitch { noise: 0.1 },
+        ProprioTerm::YawErrorSinCos,
+        ProprioTerm::JointPositions {
+            scale: 1.0,
+            noise: 0.005,
+        },
+        ProprioTerm::JointVelocities {
+            scale: 0.05,
+            noise: 0.075,
+        },
+        ProprioTerm::LastAction,
+        ProprioTerm::Constant {
+            value: -0.5,
+            count: 2,
+        },
+        ProprioTerm::ProjectedGravity { noise: 0.025 },
+    ]
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -768,12 +687,175 @@ mod tests {
         EmbodimentSpec::from_manifest_file(path).unwrap()
     }
 
+    /// SignBot's H1 layout, from the H1 manifest.
+    fn signbot_h1() -> ObservationLayout {
+        ObservationLayout::for_embodiment(&h1()).unwrap()
+    }
+
+    /// The H1 layout as the SDK built it in code before it became data
+    /// (`ObservationLayout::signbot_h1()`).
+    fn signbot_h1_as_coded() -> ObservationLayout {
+        let s = |x: &[&str]| x.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+        let fingers = |p: &str| {
+            [
+                "index_joint1",
+                "index_joint2",
+                "index_joint3",
+                "little_joint1",
+                "little_joint2",
+                "little_joint3",
+                "middle_joint1",
+                "middle_joint2",
+                "middle_joint3",
+                "ring_joint1",
+                "ring_joint2",
+                "ring_joint3",
+                "thumb_joint1",
+                "thumb_joint3",
+                "thumb_joint4",
+            ]
+            .iter()
+            .map(|n| format!("{p}{n}"))
+            .collect::<Vec<_>>()
+        };
+        let mut hands = fingers("L_");
+        hands.extend(fingers(""));
+        ObservationLayout {
+            name: "signbot_h1".into(),
+            sections: vec![
+                Section::History { frames: 4 },
+                Section::Proprio,
+                Section::Demo,
+                Section::Zeros {
+                    count: 3,
+                    label: "privileged explicit (0·v_b)".into(),
+                },
+                Section::Zeros {
+                    count: 115,
+                    label: "privileged latent (zeroed)".into(),
+                },
+                Section::Zeros {
+                    count: 1330,
+                    label: "10-frame history (zeroed)".into(),
+                },
+            ],
+            proprio: vec![
+                ProprioTerm::AngularVelocity {
+                    scale: 0.25,
+                    noise: 0.15,
+                },
+                ProprioTerm::RollPitch { noise: 0.1 },
+                ProprioTerm::YawErrorSinCos,
+                ProprioTerm::JointPositions {
+                    scale: 1.0,
+                    noise: 0.005,
+                },
+                ProprioTerm::JointVelocities {
+                    scale: 0.05,
+                    noise: 0.075,
+                },
+                ProprioTerm::LastAction,
+                ProprioTerm::Constant {
+                    value: -0.5,
+                    count: 2,
+                },
+                ProprioTerm::ProjectedGravity { noise: 0.025 },
+            ],
+            demo: vec![
+                DemoTerm::JointPositions {
+                    dofs: s(&[
+                        "left_hip_yaw_joint",
+                        "left_hip_roll_joint",
+                        "left_hip_pitch_joint",
+                        "left_knee_joint",
+                        "right_hip_yaw_joint",
+                        "right_hip_roll_joint",
+                        "right_hip_pitch_joint",
+                        "right_knee_joint",
+                        "torso_joint",
+                        "left_shoulder_pitch_joint",
+                        "left_shoulder_roll_joint",
+                        "left_shoulder_yaw_joint",
+                        "left_elbow_joint",
+                        "left_hand_joint",
+                        "right_shoulder_pitch_joint",
+                        "right_shoulder_roll_joint",
+                        "right_shoulder_yaw_joint",
+                        "right_elbow_joint",
+                        "right_hand_joint",
+                    ]),
+                },
+                DemoTerm::RootLinearVelocity,
+                DemoTerm::RootAngularVelocity,
+                DemoTerm::RootRollPitch,
+                DemoTerm::RootHeight,
+                DemoTerm::KeyBodies {
+                    links: s(&[
+                        "left_hip_yaw_link",
+                        "left_knee_link",
+                        "left_ankle_link",
+                        "right_hip_yaw_link",
+                        "right_knee_link",
+                        "right_ankle_link",
+                        "left_shoulder_pitch_link",
+                        "left_elbow_link",
+                        "left_hand_link",
+                        "right_shoulder_pitch_link",
+                        "right_elbow_link",
+                        "right_hand_link",
+                    ]),
+                },
+                DemoTerm::JointPositions { dofs: hands },
+                DemoTerm::JointPositions {
+                    dofs: s(&[
+                        "left_wrist_joint0",
+                        "left_wrist_joint1",
+                        "right_wrist_joint0",
+                        "right_wrist_joint1",
+                    ]),
+                },
+            ],
+            actions: 11,
+            clip: 100.0,
+        }
+    }
+
+    #[test]
+    fn the_h1_manifest_and_the_shipped_policy_hold_the_layout_the_sdk_coded() {
+        assert_eq!(signbot_h1(), signbot_h1_as_coded());
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../policies/h1/lower_body.json"
+        );
+        let file: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let shipped: ObservationLayout = serde_json::from_value(file["layout"].clone()).unwrap();
+        assert_eq!(shipped, signbot_h1_as_coded());
+    }
+
+    #[test]
+    fn a_layout_table_with_an_unknown_term_is_an_error_naming_the_manifest() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../embodiments/h1/h1.toml");
+        let text = std::fs::read_to_string(path)
+            .unwrap()
+            .replace("term = \"root_height\"", "term = \"root_hieght\"");
+        let urdf = h1().urdf().to_owned();
+        let spec = EmbodimentSpec::from_sources(&text, path, &urdf).unwrap();
+        let err = ObservationLayout::for_embodiment(&spec)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("h1.toml")
+                && err.contains("[policy.observation]")
+                && err.contains("root_hieght"),
+            "{err}"
+        );
+    }
+
     #[test]
     fn signbot_layout_has_the_papers_sizes() {
         let spec = h1();
-        let layout = ObservationLayout::signbot_h1()
-            .resolve(spec.model())
-            .unwrap();
+        let layout = signbot_h1().resolve(spec.model()).unwrap();
         assert_eq!(layout.proprio_size(), 133);
         assert_eq!(layout.demo_size(), 98);
         assert_eq!(layout.size(), 2211);
@@ -783,7 +865,7 @@ mod tests {
 
     #[test]
     fn layout_round_trips_through_json_and_unknown_names_are_refused() {
-        let layout = ObservationLayout::signbot_h1();
+        let layout = signbot_h1();
         let json = serde_json::to_string(&layout).unwrap();
         let back: ObservationLayout = serde_json::from_str(&json).unwrap();
         assert_eq!(back, layout);
@@ -808,7 +890,7 @@ mod tests {
     #[test]
     fn standing_at_the_default_pose_gives_zero_offsets_and_upright_gravity() {
         let spec = h1();
-        let mut b = ObservationBuilder::new(&ObservationLayout::signbot_h1(), &spec).unwrap();
+        let mut b = ObservationBuilder::new(&signbot_h1(), &spec).unwrap();
         let model = spec.model();
         let mut state = RobotState::zeros(model.nq(), model.nv(), model.dof(), 2);
         state.q = spec.default_configuration();
@@ -843,7 +925,7 @@ mod tests {
     #[test]
     fn history_shifts_oldest_first_and_noise_stays_within_its_width() {
         let spec = h1();
-        let mut b = ObservationBuilder::new(&ObservationLayout::signbot_h1(), &spec).unwrap();
+        let mut b = ObservationBuilder::new(&signbot_h1(), &spec).unwrap();
         let model = spec.model();
         let mut state = RobotState::zeros(model.nq(), model.nv(), model.dof(), 2);
         state.q = spec.default_configuration();
@@ -872,7 +954,7 @@ mod tests {
     #[test]
     fn nan_in_the_state_is_an_error_naming_the_block() {
         let spec = h1();
-        let mut b = ObservationBuilder::new(&ObservationLayout::signbot_h1(), &spec).unwrap();
+        let mut b = ObservationBuilder::new(&signbot_h1(), &spec).unwrap();
         let model = spec.model();
         let mut state = RobotState::zeros(model.nq(), model.nv(), model.dof(), 2);
         state.v[10] = f64::NAN;

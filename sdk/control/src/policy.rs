@@ -1,12 +1,13 @@
 //! Learned lower bodies: a [`Policy`] (observation vector in, action vector out — the export
 //! format of the Isaac Lab / rsl_rl / OmniH2O world) driven through the observation builder, as
-//! SignBot's PPO lower body runs: 11 actions for legs and torso, target q* = 0.25·a + q0.
+//! SignBot's PPO lower body runs: actions for the legs and torso ([`ActionConfig`], an
+//! embodiment's from its manifest), target q* = 0.25·a + q0.
 
 use std::fmt;
 
 use super::observation::{ObservationBuilder, ObservationLayout};
 use super::{ControlError, ControlInput, JointTargets, LowerBodyController};
-use signbot_core::embodiment::EmbodimentSpec;
+use signbot_core::embodiment::{EmbodimentSpec, JointGroup, PolicyEntry};
 
 /// A policy: one observation vector in, one action vector out.
 pub trait Policy: Send + fmt::Debug {
@@ -71,6 +72,7 @@ pub fn check_sizes(
 
 /// How actions become joint targets.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ActionConfig {
     /// The DoFs the actions drive, in action order (joint names).
     pub dofs: Vec<String>,
@@ -83,29 +85,31 @@ pub struct ActionConfig {
 }
 
 impl ActionConfig {
-    /// SignBot's: legs and torso of H1 (DoFs 0–10), scale 0.25, clip 40, ankles ±0.5.
-    pub fn signbot_h1() -> Self {
-        let dofs = [
-            "left_hip_yaw_joint",
-            "left_hip_roll_joint",
-            "left_hip_pitch_joint",
-            "left_knee_joint",
-            "left_ankle_joint",
-            "right_hip_yaw_joint",
-            "right_hip_roll_joint",
-            "right_hip_pitch_joint",
-            "right_knee_joint",
-            "right_ankle_joint",
-            "torso_joint",
-        ];
+    /// The embodiment's actions: its manifest's `[policy.actions]` table, else
+    /// [`generic`](Self::generic). A table that is not an action config is an error naming the
+    /// manifest and the table.
+    pub fn for_embodiment(spec: &EmbodimentSpec) -> Result<Self, ControlError> {
+        match spec
+            .policy_entry(PolicyEntry::Actions)
+            .map_err(|e| ControlError::from_manifest("policy actions", e))?
+        {
+            Some(actions) => Ok(actions),
+            None => Ok(Self::generic(spec)),
+        }
+    }
+
+    /// One action per leg and torso DoF in DoF order, SignBot's scale 0.25 and clip 40, no
+    /// tighter clips.
+    pub fn generic(spec: &EmbodimentSpec) -> Self {
+        let mut dofs: Vec<usize> = spec.group(JointGroup::Legs);
+        dofs.extend(spec.group(JointGroup::Torso));
+        dofs.sort_unstable();
+        let names: Vec<&str> = spec.model().dof_names().collect();
         Self {
-            dofs: dofs.iter().map(|s| s.to_string()).collect(),
+            dofs: dofs.iter().map(|&d| names[d].to_owned()).collect(),
             scale: 0.25,
             clip: 40.0,
-            per_dof_clip: vec![
-                ("left_ankle_joint".into(), 0.5),
-                ("right_ankle_joint".into(), 0.5),
-            ],
+            per_dof_clip: Vec::new(),
         }
     }
 
@@ -421,25 +425,68 @@ mod tests {
         signbot_testing::repository_embodiment("h1", "h1.toml")
     }
 
+    /// SignBot's H1 actions, from the H1 manifest.
+    fn signbot_h1() -> ActionConfig {
+        ActionConfig::for_embodiment(&h1()).unwrap()
+    }
+
+    fn signbot_h1_layout() -> ObservationLayout {
+        ObservationLayout::for_embodiment(&h1()).unwrap()
+    }
+
+    #[test]
+    fn the_h1_manifest_and_the_shipped_policy_hold_the_actions_the_sdk_coded() {
+        // `ActionConfig::signbot_h1()` before the actions became data.
+        let dofs = [
+            "left_hip_yaw_joint",
+            "left_hip_roll_joint",
+            "left_hip_pitch_joint",
+            "left_knee_joint",
+            "left_ankle_joint",
+            "right_hip_yaw_joint",
+            "right_hip_roll_joint",
+            "right_hip_pitch_joint",
+            "right_knee_joint",
+            "right_ankle_joint",
+            "torso_joint",
+        ];
+        let as_coded = ActionConfig {
+            dofs: dofs.iter().map(|s| s.to_string()).collect(),
+            scale: 0.25,
+            clip: 40.0,
+            per_dof_clip: vec![
+                ("left_ankle_joint".into(), 0.5),
+                ("right_ankle_joint".into(), 0.5),
+            ],
+        };
+        assert_eq!(signbot_h1(), as_coded);
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../policies/h1/lower_body.json"
+        );
+        let file: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let shipped: ActionConfig = serde_json::from_value(file["action"].clone()).unwrap();
+        assert_eq!(shipped, as_coded);
+        // The generic actions of H1 are the same DoFs, without the ankle clips.
+        let generic = ActionConfig::generic(&h1());
+        assert_eq!(generic.dofs, as_coded.dofs);
+        assert!(generic.per_dof_clip.is_empty());
+    }
+
     #[test]
     fn actions_become_scaled_clipped_targets_the_same_from_a_policy_and_from_outside() {
         let spec = h1();
         let model = spec.model();
-        let layout = ObservationLayout::signbot_h1();
+        let layout = signbot_h1_layout();
         let policy = ConstantPolicy {
             observation_size: 2211,
             action: vec![1.0; 11],
         };
-        let mut lower = PolicyLowerBody::new(
-            "const",
-            Box::new(policy),
-            &spec,
-            &layout,
-            &ActionConfig::signbot_h1(),
-        )
-        .unwrap();
+        let mut lower =
+            PolicyLowerBody::new("const", Box::new(policy), &spec, &layout, &signbot_h1()).unwrap();
         let (mut external, handle) =
-            ExternalActionLowerBody::new(&spec, &ActionConfig::signbot_h1(), None).unwrap();
+            ExternalActionLowerBody::new(&spec, &signbot_h1(), None).unwrap();
         handle.set(&[1.0; 11]);
         let mut state = RobotState::zeros(model.nq(), model.nv(), model.dof(), 2);
         state.q = spec.default_configuration();
@@ -478,8 +525,8 @@ mod tests {
             "omnih2o",
             Box::new(policy),
             &spec,
-            &ObservationLayout::signbot_h1(),
-            &ActionConfig::signbot_h1(),
+            &signbot_h1_layout(),
+            &signbot_h1(),
         )
         .unwrap_err()
         .to_string();

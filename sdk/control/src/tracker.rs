@@ -1,5 +1,6 @@
 //! The reference upper-body tracker: the retargeted reference, made jerk-limited and kept a
-//! margin inside the joint limits, as PD targets (DESIGN.md, "Sim-to-real").
+//! margin inside the joint limits, as PD targets (for sim-to-real: a target never jumps and
+//! never sits at a limit).
 //!
 //! Each control tick, for every DoF it drives, [`ReferenceTracker`] asks Ruckig for the
 //! time-optimal jerk-limited trajectory from its own state (position, velocity, acceleration) to

@@ -17,6 +17,8 @@
 //! boundary (the floating base's is **xyzw**). Kinematics and dynamics agree with pinocchio to
 //! 1e-9 (see `tests/pinocchio_golden.rs`).
 
+#![warn(missing_docs)]
+
 pub mod cerebral;
 pub mod dynamics;
 pub mod embodiment;

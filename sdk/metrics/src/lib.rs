@@ -21,6 +21,8 @@
 //! assert!((s.rouge_l.f - 83.33333333333334).abs() < 1e-9);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod motion;
 pub mod text;
 

@@ -38,7 +38,7 @@ pub fn read_amass_npz(path: impl AsRef<Path>) -> Result<SmplxClip, MotionError> 
 ///   reordered); members stored or deflated (`np.savez` and `np.savez_compressed`). Other members
 ///   (`gender`, `dmpls`, …) are not read, so pickled object arrays among them do no harm.
 /// * `flat_hand_mean = true`: AMASS is consumed with human_body_prior's BodyModel, which adds no
-///   mean hand pose (retargeting.md §1.4).
+///   mean hand pose.
 pub fn amass_npz_from_bytes(bytes: &[u8], file: &Path) -> Result<SmplxClip, MotionError> {
     let zip = ZipArchive::open(bytes, file)?;
     let array = |key: &str| -> Result<Option<RawArray>, MotionError> {
@@ -225,7 +225,7 @@ pub fn read_signavatars_pkl(path: impl AsRef<Path>) -> Result<SmplxClip, MotionE
 ///   the root orientation, which is left as fitted (no π rotation about x).
 /// * `betas` is the mean of the per-frame betas; the expression is dropped.
 /// * Frame rate [`SIGNAVATARS_FPS`] (24); `flat_hand_mean = false` (SignAvatars fits and renders
-///   with the smplx default, retargeting.md §1.4).
+///   with the smplx default: hand poses are offsets from the SMPL-X mean hand).
 pub fn signavatars_from_bytes(bytes: &[u8], file: &Path) -> Result<SmplxClip, MotionError> {
     let p = pickle::load(bytes, file)?;
     if !matches!(p.obj(p.root()), Obj::Dict(_)) {
@@ -351,7 +351,7 @@ fn read_soke_frames_in(
 ///
 /// * Poses go to the 165 `full_pose` order (jaw before the hands, eyes zero); `trans` is
 ///   `cam_trans` (zero without it); `betas` the mean of the per-frame shapes.
-/// * `flat_hand_mean = false` (SOKE and SignBot use the smplx default, retargeting.md §1.4).
+/// * `flat_hand_mean = false` (SOKE and SignBot use the smplx default: offsets from the mean hand).
 pub fn soke_from_frame_bytes(
     clip: &Path,
     frames: &[(PathBuf, Vec<u8>)],

@@ -1,8 +1,15 @@
-//! Telling motion files apart by their content: [`detect`].
+//! Telling motion files apart by their content: [`detect`], and [`read_clip`], which reads a
+//! human clip of whichever format it is.
 
 use std::path::Path;
 
-use super::{native, pose, read_bytes, MotionError, NativeFormat};
+use serde_json::Value;
+
+use super::native::{
+    self, clip_from_bytes, NativeFormat, BINARY_MAGIC, CLIP_FORMAT, REFERENCE_FORMAT,
+};
+use super::{json, pose, read_bytes, MotionError};
+use signbot_core::motion::SmplxClip;
 
 /// What a motion file holds, as [`detect`] tells it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,8 +82,8 @@ pub fn detect_from_bytes(bytes: &[u8], file: &Path) -> Result<MotionFileKind, Mo
     let first = text
         .iter()
         .find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'));
-    if bytes.starts_with(&super::BINARY_MAGIC[..4]) || first == Some(&b'{') {
-        return native::native_kind(bytes, file);
+    if bytes.starts_with(&BINARY_MAGIC[..4]) || first == Some(&b'{') {
+        return native_kind(bytes, file);
     }
     if let [a, b, c, d, ..] = *bytes {
         if pose::known_version(f32::from_le_bytes([a, b, c, d])).is_some() {
@@ -91,10 +98,47 @@ pub fn detect_from_bytes(bytes: &[u8], file: &Path) -> Result<MotionFileKind, Mo
     ))
 }
 
+/// Reads a clip in any format signbot reads: its JSON or binary files ([`clip_from_bytes`]),
+/// an AMASS-style `.npz` ([`super::amass_npz_from_bytes`]) or a SignAvatars `.pkl`
+/// ([`super::signavatars_from_bytes`]), told apart by their first bytes. SOKE folders need a
+/// frame rate: [`super::read_soke_dir`].
+pub fn read_clip(path: impl AsRef<Path>) -> Result<SmplxClip, MotionError> {
+    let path = path.as_ref();
+    let bytes = read_bytes(path)?;
+    match dataset_container(&bytes) {
+        Some(MotionFileKind::Npz) => super::amass_npz_from_bytes(&bytes, path),
+        Some(MotionFileKind::Pickle) => super::signavatars_from_bytes(&bytes, path),
+        _ => clip_from_bytes(&bytes, path),
+    }
+}
+
+/// What a signbot file (`bytes`: the binary layout, or JSON) holds, by its `format` tag: the
+/// binary header's, or the JSON object's (read without parsing the members after it).
+fn native_kind(bytes: &[u8], file: &Path) -> Result<MotionFileKind, MotionError> {
+    let (tag, encoding) = if bytes.starts_with(&BINARY_MAGIC[..4]) {
+        let (mut header, _) = native::binary_header(bytes, file)?;
+        (header.remove("format"), NativeFormat::Binary)
+    } else {
+        let tag = json::top_level_member(native::json_text(bytes, file)?, "format")
+            .map_err(|e| native::json_error(e, bytes, file))?;
+        (tag, NativeFormat::Json)
+    };
+    match tag.as_ref().and_then(Value::as_str) {
+        Some(CLIP_FORMAT) => Ok(MotionFileKind::Clip(encoding)),
+        Some(REFERENCE_FORMAT) => Ok(MotionFileKind::Reference(encoding)),
+        Some(f) => Err(MotionError::malformed(
+            file,
+            "format tag",
+            format!("`{f}`, expected `{CLIP_FORMAT}` or `{REFERENCE_FORMAT}`"),
+        )),
+        None => Err(MotionError::missing(file, "format")),
+    }
+}
+
 /// The dataset container the first bytes are: a zip archive ([`MotionFileKind::Npz`]) or a
 /// pickle ([`MotionFileKind::Pickle`]: protocol 2 and later start with opcode `PROTO` 0x80;
 /// joblib's compressed pickles with a zlib or gzip header).
-pub(super) fn dataset_container(bytes: &[u8]) -> Option<MotionFileKind> {
+fn dataset_container(bytes: &[u8]) -> Option<MotionFileKind> {
     match bytes {
         [b'P', b'K', 3, 4, ..] | [b'P', b'K', 5, 6, ..] => Some(MotionFileKind::Npz),
         [0x80, ..] | [0x1f, 0x8b, ..] | [0x78, ..] => Some(MotionFileKind::Pickle),

@@ -11,10 +11,10 @@
 //! [`detect`] tells which of these a file is, from its content (signbot's files by their
 //! `format` tag, the datasets by their containers).
 //!
-//! `flat_hand_mean` follows each dataset's convention (retargeting.md §1.4): AMASS is consumed
-//! with human_body_prior, which adds no mean hand (flat); SignAvatars and SOKE fit with the
-//! smplx default (hand poses are offsets from the SMPL-X mean hand). Readers never guess it
-//! otherwise, and never guess a frame rate: where a file does not hold one, it is an argument.
+//! `flat_hand_mean` follows each dataset's convention: AMASS is consumed with human_body_prior,
+//! which adds no mean hand (flat); SignAvatars and SOKE fit with the smplx default (hand poses
+//! are offsets from the SMPL-X mean hand). Readers never guess it otherwise, and never guess a
+//! frame rate: where a file does not hold one, it is an argument.
 //!
 //! Every reader checks what it returns — shapes, NaN/infinity (with frame and index), a
 //! positive frame rate, at least one frame — and reports problems as a [`MotionError`] naming
@@ -27,6 +27,8 @@
 //!
 //! [`SmplxClip`]: signbot_core::motion::SmplxClip
 //! [`RobotReference`]: signbot_core::motion::RobotReference
+
+#![warn(missing_docs)]
 
 mod array;
 mod bytes;
@@ -47,10 +49,10 @@ pub use datasets::{
     amass_npz_from_bytes, read_amass_npz, read_signavatars_pkl, read_soke_dir, read_soke_frames,
     signavatars_from_bytes, soke_from_frame_bytes, SIGNAVATARS_FPS,
 };
-pub use detect::{detect, detect_from_bytes, MotionFileKind};
+pub use detect::{detect, detect_from_bytes, read_clip, MotionFileKind};
 pub use error::MotionError;
 pub use native::{
-    clip_from_bytes, clip_to_binary, clip_to_json, read_clip, read_reference, reference_from_bytes,
+    clip_from_bytes, clip_to_binary, clip_to_json, read_reference, reference_from_bytes,
     reference_to_binary, reference_to_json, write_clip, write_reference, NativeFormat,
     BINARY_MAGIC, CLIP_FORMAT, NATIVE_VERSION, REFERENCE_FORMAT,
 };

@@ -48,7 +48,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use super::bytes::{crc32, Cursor};
-use super::{check_fps, read_bytes, write_atomic, MotionError, MotionFileKind};
+use super::{check_fps, read_bytes, write_atomic, MotionError};
 use signbot_core::motion::{ClipError, RobotReference, SmplxClip, POSE_VALUES};
 
 /// The `format` tag of clip files.
@@ -169,20 +169,6 @@ pub fn clip_from_bytes(bytes: &[u8], file: &Path) -> Result<SmplxClip, MotionErr
         };
         check_clip(&clip, file)?;
         Ok(clip)
-    }
-}
-
-/// Reads a clip in any format signbot reads: its JSON or binary files (see the module docs),
-/// an AMASS-style `.npz` ([`super::amass_npz_from_bytes`]) or a SignAvatars `.pkl`
-/// ([`super::signavatars_from_bytes`]), told apart by their first bytes. SOKE folders need a
-/// frame rate: [`super::read_soke_dir`].
-pub fn read_clip(path: impl AsRef<Path>) -> Result<SmplxClip, MotionError> {
-    let path = path.as_ref();
-    let bytes = read_bytes(path)?;
-    match super::detect::dataset_container(&bytes) {
-        Some(MotionFileKind::Npz) => super::amass_npz_from_bytes(&bytes, path),
-        Some(MotionFileKind::Pickle) => super::signavatars_from_bytes(&bytes, path),
-        _ => clip_from_bytes(&bytes, path),
     }
 }
 
@@ -490,7 +476,7 @@ type Arrays = Vec<(String, Vec<usize>, Vec<f64>)>;
 
 /// Checks the magic and the layout version of a binary file and parses its header; returns the
 /// header and the cursor after it.
-fn binary_header<'a>(
+pub(super) fn binary_header<'a>(
     bytes: &'a [u8],
     file: &'a Path,
 ) -> Result<(Map<String, Value>, Cursor<'a>), MotionError> {
@@ -630,14 +616,14 @@ fn array(
 }
 
 /// The text of a JSON file: UTF-8, without its byte-order mark.
-fn json_text<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, MotionError> {
+pub(super) fn json_text<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, MotionError> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| MotionError::malformed(file, "JSON", format!("not UTF-8: {e}")))?;
     Ok(text.strip_prefix('\u{feff}').unwrap_or(text))
 }
 
 /// The error of a JSON file (`bytes`) that does not parse.
-fn json_error(e: super::json::JsonError, bytes: &[u8], file: &Path) -> MotionError {
+pub(super) fn json_error(e: super::json::JsonError, bytes: &[u8], file: &Path) -> MotionError {
     let what = format!(
         "JSON, which ends early (line {}, column {}: {})",
         e.line, e.column, e.message
@@ -675,29 +661,6 @@ fn parse_json(bytes: &[u8], file: &Path, format: &str) -> Result<Map<String, Val
             version: v.to_string(),
         }),
         None => Err(MotionError::missing(file, "version")),
-    }
-}
-
-/// What a signbot file (`bytes`: the binary layout, or JSON) holds, by its `format` tag: the
-/// binary header's, or the JSON object's (read without parsing the members after it).
-pub(super) fn native_kind(bytes: &[u8], file: &Path) -> Result<MotionFileKind, MotionError> {
-    let (tag, encoding) = if bytes.starts_with(&BINARY_MAGIC[..4]) {
-        let (mut header, _) = binary_header(bytes, file)?;
-        (header.remove("format"), NativeFormat::Binary)
-    } else {
-        let tag = super::json::top_level_member(json_text(bytes, file)?, "format")
-            .map_err(|e| json_error(e, bytes, file))?;
-        (tag, NativeFormat::Json)
-    };
-    match tag.as_ref().and_then(Value::as_str) {
-        Some(CLIP_FORMAT) => Ok(MotionFileKind::Clip(encoding)),
-        Some(REFERENCE_FORMAT) => Ok(MotionFileKind::Reference(encoding)),
-        Some(f) => Err(MotionError::malformed(
-            file,
-            "format tag",
-            format!("`{f}`, expected `{CLIP_FORMAT}` or `{REFERENCE_FORMAT}`"),
-        )),
-        None => Err(MotionError::missing(file, "format")),
     }
 }
 

@@ -318,6 +318,8 @@ impl<'h, 'f> Vm<'h, 'f> {
     }
 
     /// Runs until STOP; returns the object it leaves.
+    // One match arm per pickle opcode, each a few lines: splitting it would scatter the VM.
+    #[allow(clippy::too_many_lines)]
     fn run(mut self, c: &mut Cursor<'_>) -> Result<Id, MotionError> {
         loop {
             self.op_at = c.pos();

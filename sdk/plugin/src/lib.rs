@@ -4,7 +4,7 @@
 //! descriptor (magic number, ABI major/minor, sizes, kind, name, versions) and a table of
 //! `extern "C"` functions ([`abi`]). Only plain data crosses: f64 arrays with lengths, fixed
 //! arrays, UTF-8 strings with lengths, and JSON for the slow path (world specs, configurations).
-//! The C header `sdk/include/signbot_plugin.h` is generated from [`abi`], so a plugin can be
+//! The C header `sdk/plugin/include/signbot_plugin.h` is generated from [`abi`], so a plugin can be
 //! written in C or C++ too.
 //!
 //! **Writing a plugin in Rust**: implement the ordinary trait and export it with one macro —
@@ -18,6 +18,8 @@
 //! `catch_unwind`, so a panicking plugin is an error in the host, not an abort. The library stays
 //! loaded while anything made by it lives. [`discover`] searches `--plugin` paths,
 //! `SIGNBOT_PLUGIN_PATH` and the workspace's own build directory.
+
+#![warn(missing_docs)]
 
 pub mod abi;
 mod discovery;

@@ -1,5 +1,5 @@
-//! Plugins written in C against the generated header (`sdk/include/signbot_plugin.h`), compiled
-//! here with `gcc -shared -fPIC` from `sdk/tests/c_plugins/*.c` and loaded through the host path
+//! Plugins written in C against the generated header (`sdk/plugin/include/signbot_plugin.h`), compiled
+//! here with `gcc -shared -fPIC` from `sdk/plugin/tests/c_plugins/*.c` and loaded through the host path
 //! every plugin takes (`Plugin::load`, `.backend()`, `create_world`, `command`, `step`, `state`).
 //!
 //! A good backend (`joints.c`: independent unit-mass joints, the SDK's PD law applied in C) must
@@ -79,7 +79,7 @@ fn gcc(args: &[String]) {
     let output = match Process::new("gcc").args(args).output() {
         Ok(output) => output,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => panic!(
-            "gcc was not found on the PATH: the C plugin tests compile sdk/tests/c_plugins/*.c \
+            "gcc was not found on the PATH: the C plugin tests compile sdk/plugin/tests/c_plugins/*.c \
              with `gcc -shared -fPIC` (install it, e.g. `apt-get install gcc`)"
         ),
         Err(e) => panic!("cannot run gcc: {e}"),
@@ -93,7 +93,7 @@ fn gcc(args: &[String]) {
     );
 }
 
-/// Compiles `sdk/tests/c_plugins/<source>` with `-D<defines>` into `lib<name>.so` (once per
+/// Compiles `sdk/plugin/tests/c_plugins/<source>` with `-D<defines>` into `lib<name>.so` (once per
 /// test process and name).
 fn build(name: &str, source: &str, defines: &[&str]) -> PathBuf {
     static BUILT: Mutex<Option<HashMap<String, PathBuf>>> = Mutex::new(None);

@@ -2,7 +2,7 @@
 //! `SimError::Backend` with the panic's text, and the process (and the plugin's other worlds) go
 //! on working.
 //!
-//! The plugin is the workspace member `sdk/tests/plugins/panicking` (package
+//! The plugin is the workspace member `sdk/plugin/tests/plugins/panicking` (package
 //! `signbot-test-plugin-panicking`), built here with `cargo build` in this test's profile; its
 //! worlds panic in the call named by the spec option `panic_in`.
 

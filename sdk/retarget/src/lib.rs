@@ -1,5 +1,8 @@
 //! Retargeting human sign motion to a robot: the body by the dual T-pose method with an IK
 //! refinement (paper §IV-A), the hands by the AnyTeleop vector method.
+
+#![warn(missing_docs)]
+
 pub mod body;
 pub mod hand;
 

@@ -1,11 +1,13 @@
 //! Episodes: a world stepped at physics rate under a [`DecoupledController`] at control rate,
 //! with pushes, domain randomization, termination, the paper's rewards and tracking metrics.
 //!
-//! Per control tick (SignBot's order, rl.md §1): sample the reference at τ ("current") and
+//! Per control tick (SignBot's order): sample the reference at τ ("current") and
 //! τ + preview ("preview"); the controller writes PD targets; `decimation` physics steps under the
 //! SDK's PD law; pushes and gravity re-draws when due; then the post-physics state is scored
-//! against the current reference and checked for termination.
+//! against the current reference and checked for termination. [`EpisodeStepper::tick`] runs these
+//! stages; an [`EpisodeObserver`] (a trainer's logger, a viewer) is shown each finished tick.
 
+use std::ops::ControlFlow;
 use std::sync::Arc;
 
 use nalgebra::Vector3;
@@ -13,13 +15,17 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use super::randomize::{Pushes, Randomization, Randomizer};
-use super::reward::{key_body_targets, RewardInput, RewardState, RewardTerm, RewardWeights};
-use signbot_control::{ControlError, ControlInput, DecoupledController, ReferenceSampler};
+use super::reward::{
+    key_body_targets, RewardInput, RewardState, RewardStep, RewardTerm, RewardWeights,
+};
+use signbot_control::{
+    ControlError, ControlInput, DecoupledController, JointTargets, ReferenceSampler,
+};
 use signbot_core::embodiment::{EmbodimentSpec, LowerBodyKind};
 use signbot_core::kinematics;
 use signbot_core::model::ModelData;
 use signbot_core::rotation::{quat_from_xyzw, roll_pitch_yaw, wrap_angle};
-use signbot_core::sim::{Command, DynamicsParams, SimError, World};
+use signbot_core::sim::{Command, DynamicsParams, RobotState, SimError, World};
 
 use signbot_control::observation::ObservationLayout;
 use signbot_control::ReferenceSample;
@@ -120,9 +126,11 @@ pub struct EpisodeConfig {
 
 impl EpisodeConfig {
     /// SignBot's settings for an embodiment, evaluation style: no pushes, no randomization, the
-    /// default start pose, the embodiment's rates, trajectory recorded.
-    pub fn for_embodiment(spec: &EmbodimentSpec) -> Self {
-        Self {
+    /// default start pose, the embodiment's rates, trajectory recorded; the tracked DoFs and key
+    /// bodies of the embodiment's observation layout
+    /// ([`ObservationLayout::for_embodiment`]), whose error this returns.
+    pub fn for_embodiment(spec: &EmbodimentSpec) -> Result<Self, ControlError> {
+        Ok(Self {
             control_hz: None,
             physics_hz: None,
             start_time: 0.0,
@@ -134,14 +142,10 @@ impl EpisodeConfig {
             randomization: None,
             reward_weights: RewardWeights::signbot(),
             action_scale: 0.25,
-            layout: if spec.name() == "h1" && spec.model().dof() == 55 {
-                ObservationLayout::signbot_h1()
-            } else {
-                ObservationLayout::generic(spec)
-            },
+            layout: ObservationLayout::for_embodiment(spec)?,
             seed: 0,
             record_trajectory: true,
-        }
+        })
     }
 }
 
@@ -304,6 +308,132 @@ pub struct Trajectory {
     pub reward: Vec<f64>,
 }
 
+impl Trajectory {
+    /// Appends one scored tick (the recorder stage of the episode).
+    fn record(&mut self, spec: &EmbodimentSpec, tick: &TickView<'_>) {
+        let state = tick.state;
+        self.time.push(tick.time);
+        self.q.extend_from_slice(state.joint_positions());
+        self.q_reference.extend_from_slice(&tick.reference.q);
+        self.targets.extend_from_slice(&tick.targets.q);
+        self.base_position.extend_from_slice(&state.base_position);
+        self.base_orientation_xyzw
+            .extend_from_slice(&state.base_orientation_xyzw);
+        for k in spec.keypoints() {
+            self.keypoints
+                .extend_from_slice(k.position(spec.model(), tick.kinematics).as_slice());
+        }
+        self.reference_keypoints
+            .extend_from_slice(&tick.reference.keypoints);
+        self.reward.push(tick.reward.total);
+    }
+}
+
+/// One scored control tick, as an [`EpisodeObserver`] sees it: after its physics steps, its
+/// reward and its termination check.
+#[derive(Debug, Clone, Copy)]
+pub struct TickView<'a> {
+    /// Index of the tick in the episode (0 for the first).
+    pub tick: usize,
+    /// Episode time at the end of the tick \[s\] (what the trajectory records).
+    pub time: f64,
+    /// The state after the tick's physics steps (and its push, if one was due).
+    pub state: &'a RobotState,
+    /// Forward kinematics of `state`: link poses in the world.
+    pub kinematics: &'a ModelData,
+    /// The reference sample the tick was scored against (at the tick's reference time τ).
+    pub reference: &'a ReferenceSample,
+    /// The preview sample the controller saw (τ + preview).
+    pub preview: &'a ReferenceSample,
+    /// The PD targets and feed-forward torques sent.
+    pub targets: &'a JointTargets,
+    /// The tick's reward, term by term.
+    pub reward: &'a RewardStep,
+    /// Set when the episode ended at this tick.
+    pub end: Option<&'a EndReason>,
+}
+
+/// A hook into an episode, so that a trainer (logging) or a viewer (drawing) reads each tick
+/// instead of copying the tick loop: passed to [`EpisodeStepper::tick_observed`] or
+/// [`EpisodeRunner::run_observed`]. Any `FnMut(&TickView)` is one.
+pub trait EpisodeObserver {
+    /// Called once per scored control tick (the ticks a trajectory records), in order.
+    fn on_tick(&mut self, tick: &TickView<'_>);
+
+    /// Called once when the episode ends, after the last tick's [`on_tick`](Self::on_tick) if
+    /// that tick was scored (a tick that diverges or whose controller fails is not).
+    fn on_end(&mut self, _end: &EndReason) {}
+}
+
+impl<F: FnMut(&TickView<'_>)> EpisodeObserver for F {
+    fn on_tick(&mut self, tick: &TickView<'_>) {
+        self(tick)
+    }
+}
+
+/// The observer that does nothing: what [`EpisodeStepper::tick`] and [`EpisodeRunner::run`] use.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NoObserver;
+
+impl EpisodeObserver for NoObserver {
+    fn on_tick(&mut self, _tick: &TickView<'_>) {}
+}
+
+/// Stage 6, the tracking statistics: the sums behind the paper's tracking metrics, one per
+/// metric, over the scored ticks (each tick's term already averaged over its components);
+/// [`EpisodeStepper::report`] divides them by the ticks lived.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct TrackingSums {
+    /// Σ mean over the tracked DoFs of (q_j − q̂_j)².
+    dof_position: f64,
+    /// Σ (ψ − ψ̂)², wrapped to ±π.
+    yaw: f64,
+    /// Σ mean over the 3 axes of (v_b − v̂_local)².
+    linear_velocity: f64,
+    /// Σ mean of (φ − φ̂)² and (θ − θ̂)².
+    roll_pitch: f64,
+}
+
+impl TrackingSums {
+    /// Adds one tick; returns ‖q_S − q̂_S‖² over the tracked DoFs (for termination).
+    fn add(&mut self, q: &[f64], q_ref: &[f64], tracked: &[usize], f: &Features) -> f64 {
+        let dof_sq: f64 = tracked.iter().map(|&j| (q[j] - q_ref[j]).powi(2)).sum();
+        self.dof_position += if tracked.is_empty() {
+            0.0
+        } else {
+            dof_sq / tracked.len() as f64
+        };
+        let (rpy, rpy_ref) = (f.rpy, f.rpy_ref);
+        let (v_b, v_ref) = (f.base_lin_vel, f.lin_vel_ref_local);
+        self.yaw += wrap_angle(rpy[2] - rpy_ref[2]).powi(2);
+        self.linear_velocity += (0..3).map(|i| (v_b[i] - v_ref[i]).powi(2)).sum::<f64>() / 3.0;
+        self.roll_pitch += ((rpy[0] - rpy_ref[0]).powi(2) + (rpy[1] - rpy_ref[1]).powi(2)) / 2.0;
+        dof_sq
+    }
+}
+
+/// What the reward and the tracking statistics read of one tick beyond the state and the key
+/// bodies (which the stepper keeps in its own buffers).
+#[derive(Debug)]
+struct Features {
+    /// Base roll, pitch, yaw \[rad\].
+    rpy: [f64; 3],
+    /// Reference root roll, pitch, yaw \[rad\].
+    rpy_ref: [f64; 3],
+    /// Base linear velocity in the base frame \[m/s\].
+    base_lin_vel: [f64; 3],
+    /// Reference root linear velocity in the reference root frame \[m/s\].
+    lin_vel_ref_local: [f64; 3],
+    /// Reference positions of the tracked DoFs.
+    q_ref_tracked: Vec<f64>,
+    /// World positions of the feet \[m\] (kept for the next tick's foot velocities).
+    foot_pos: Vec<[f64; 3]>,
+    /// Foot velocities by finite difference over the tick \[m/s\] (0 on the first tick).
+    foot_vel: Vec<[f64; 3]>,
+    /// World heights of the feet \[m\].
+    foot_heights: Vec<f64>,
+}
+
 /// A finished episode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Episode {
@@ -362,7 +492,7 @@ pub struct EpisodeStepper {
     lived: usize,
     current: ReferenceSample,
     preview: ReferenceSample,
-    sums: [f64; 4],
+    tracking: TrackingSums,
     term_sums: [f64; RewardTerm::COUNT],
     cumulative: f64,
     end: Option<EndReason>,
@@ -480,7 +610,7 @@ impl EpisodeStepper {
             lived: 0,
             current,
             preview,
-            sums: [0.0; 4],
+            tracking: TrackingSums::default(),
             term_sums: [0.0; RewardTerm::COUNT],
             cumulative: 0.0,
             end: None,
@@ -622,7 +752,7 @@ impl EpisodeStepper {
         self.rewards.reset();
         self.ticks = (self.duration * self.control_hz + 1e-9).floor() as usize;
         self.lived = 0;
-        self.sums = [0.0; 4];
+        self.tracking = TrackingSums::default();
         self.term_sums = [0.0; RewardTerm::COUNT];
         self.cumulative = 0.0;
         self.end = None;
@@ -671,21 +801,125 @@ impl EpisodeStepper {
         world: &mut dyn World,
         controller: &mut DecoupledController,
     ) -> Result<TickOutcome, ControlError> {
+        self.tick_observed(world, controller, &mut NoObserver)
+    }
+
+    /// [`tick`](Self::tick), showing the tick to `observer`: [`EpisodeObserver::on_tick`] once
+    /// the tick is scored, [`EpisodeObserver::on_end`] when the episode ends.
+    ///
+    /// The stages, in SignBot's order: the controller's targets, the physics steps, the
+    /// perturbations due (pushes, gravity), the reward features and the reward, the tracking
+    /// statistics, termination, then the recorder and the observer.
+    pub fn tick_observed(
+        &mut self,
+        world: &mut dyn World,
+        controller: &mut DecoupledController,
+        observer: &mut dyn EpisodeObserver,
+    ) -> Result<TickOutcome, ControlError> {
+        let outcome = self.run_stages(world, controller, observer)?;
+        if let Some(end) = &outcome.end {
+            observer.on_end(end);
+        }
+        Ok(outcome)
+    }
+
+    fn run_stages(
+        &mut self,
+        world: &mut dyn World,
+        controller: &mut DecoupledController,
+        observer: &mut dyn EpisodeObserver,
+    ) -> Result<TickOutcome, ControlError> {
         if let Some(end) = &self.end {
             return Err(ControlError::InvalidConfig {
                 what: "episode".into(),
                 detail: format!("it has ended ({end:?}); reset it first"),
             });
         }
-        let spec = Arc::clone(&self.spec);
-        let model = spec.model();
         let t = self.time();
-        self.sample_refs();
+        // 1–3: controller, physics, perturbations.
+        let targets = match self.control(world, controller, t) {
+            ControlFlow::Continue(targets) => targets,
+            ControlFlow::Break(end) => return Ok(self.finish(end)),
+        };
+        if let ControlFlow::Break(end) = self.physics(world, &targets)? {
+            return Ok(self.finish(end));
+        }
+        let t_after = t + self.period;
+        self.perturb(world, t_after)?;
+
+        // 4–6: score the post-physics state against the reference the tick used.
         let state = world.state();
         if !state.is_finite() {
             return Ok(self.finish(EndReason::NonFiniteState {
-                detail: format!("at t = {t:.3} s"),
+                detail: format!("after the physics steps at t = {t_after:.3} s"),
             }));
+        }
+        let features = self.features(state)?;
+        let step = match self.reward(state, &features, controller.lower().dofs()) {
+            Ok(s) => s,
+            Err(e) => {
+                return Ok(self.finish(EndReason::NonFiniteState {
+                    detail: e.to_string(),
+                }))
+            }
+        };
+        self.cumulative += step.total;
+        for (s, c) in self.term_sums.iter_mut().zip(step.contributions) {
+            *s += c;
+        }
+        let dof_sq = self.tracking.add(
+            state.joint_positions(),
+            &self.current.q,
+            &self.tracked,
+            &features,
+        );
+        self.lived += 1;
+
+        // 7: termination; 8: the recorder and the observer see the finished tick.
+        let end = self.termination(state, dof_sq);
+        let view = TickView {
+            tick: self.tick - 1,
+            time: t_after,
+            state,
+            kinematics: &self.data,
+            reference: &self.current,
+            preview: &self.preview,
+            targets: &targets,
+            reward: &step,
+            end: end.as_ref(),
+        };
+        if let Some(tr) = self.trajectory.as_mut() {
+            tr.record(&self.spec, &view);
+        }
+        observer.on_tick(&view);
+
+        // What the next tick's reward terms difference against.
+        self.qd_prev.copy_from_slice(state.joint_velocities());
+        self.action_prev.copy_from_slice(&self.action);
+        self.targets_prev = Some(targets.q);
+        self.feet_prev = Some(features.foot_pos);
+        self.end = end.clone();
+        Ok(TickOutcome {
+            reward: step.total,
+            end,
+        })
+    }
+
+    /// Stage 1, the controller: samples the reference for the tick at time `t` and has the
+    /// controller write its targets; keeps the fallbacks, the largest target step of the upper
+    /// body and the lower body's action (q* − q0) / scale for the rewards.
+    fn control(
+        &mut self,
+        world: &dyn World,
+        controller: &mut DecoupledController,
+        t: f64,
+    ) -> ControlFlow<EndReason, JointTargets> {
+        self.sample_refs();
+        let state = world.state();
+        if !state.is_finite() {
+            return ControlFlow::Break(EndReason::NonFiniteState {
+                detail: format!("at t = {t:.3} s"),
+            });
         }
         let input = ControlInput {
             time: t,
@@ -697,9 +931,9 @@ impl EpisodeStepper {
         let targets = match controller.tick(&input) {
             Ok(t) => t.clone(),
             Err(e) => {
-                return Ok(self.finish(EndReason::ControllerFailed {
+                return ControlFlow::Break(EndReason::ControllerFailed {
                     detail: e.to_string(),
-                }))
+                })
             }
         };
         if let Some(reason) = controller.fallback() {
@@ -715,6 +949,15 @@ impl EpisodeStepper {
         for (a, &j) in self.action.iter_mut().zip(controller.lower().dofs()) {
             *a = (targets.q[j] - self.default_pose[j]) / self.config.action_scale;
         }
+        ControlFlow::Continue(targets)
+    }
+
+    /// Stage 2, physics: the targets under the SDK's PD law for `decimation` steps.
+    fn physics(
+        &mut self,
+        world: &mut dyn World,
+        targets: &JointTargets,
+    ) -> Result<ControlFlow<EndReason>, ControlError> {
         world.command(Command::Pd {
             targets: &targets.q,
             feedforward: Some(&targets.feedforward),
@@ -723,13 +966,17 @@ impl EpisodeStepper {
             match world.step() {
                 Ok(()) => {}
                 Err(SimError::Diverged { detail, .. }) => {
-                    return Ok(self.finish(EndReason::Diverged { detail }));
+                    return Ok(ControlFlow::Break(EndReason::Diverged { detail }));
                 }
                 Err(e) => return Err(e.into()),
             }
         }
         self.tick += 1;
-        let t_after = t + self.period;
+        Ok(ControlFlow::Continue(()))
+    }
+
+    /// Stage 3, perturbations due at `t_after` (the end of the tick): a push, a gravity re-draw.
+    fn perturb(&mut self, world: &mut dyn World, t_after: f64) -> Result<(), ControlError> {
         if let (Some(p), Some(due)) = (self.config.pushes, self.next_push) {
             if t_after + 1e-9 >= due {
                 let delta = p.draw(world.state().base_linear_velocity, &mut self.rng);
@@ -744,17 +991,15 @@ impl EpisodeStepper {
                 self.next_gravity = r.gravity_interval().map(|i| due + i);
             }
         }
+        Ok(())
+    }
 
-        // Score the post-physics state against the reference the tick used.
-        let state = world.state();
-        if !state.is_finite() {
-            return Ok(self.finish(EndReason::NonFiniteState {
-                detail: format!("after the physics steps at t = {t_after:.3} s"),
-            }));
-        }
+    /// Stage 4, the reward features of the post-physics `state`: forward kinematics of the state
+    /// and of the current reference, key bodies and their targets, the feet, base and reference
+    /// velocities and angles.
+    fn features(&mut self, state: &RobotState) -> Result<Features, ControlError> {
+        let model = self.spec.model();
         let current = &self.current;
-        let q = state.joint_positions();
-        let qd = state.joint_velocities();
         let nonfinite = |what: &str, e: signbot_core::model::StateError| ControlError::NonFinite {
             what: what.into(),
             detail: e.to_string(),
@@ -798,19 +1043,31 @@ impl EpisodeStepper {
             None => vec![[0.0; 3]; self.feet.len()],
         };
         let foot_heights: Vec<f64> = foot_pos.iter().map(|p| p[2]).collect();
-        // The feet are the embodiment's contact links, in the world spec's order: their forces
-        // are the state's first entries.
-        let foot_forces = &state.contact_forces[..self.feet.len()];
-        let rpy = roll_pitch_yaw(&state.base_orientation_xyzw);
-        let rpy_ref = current.root_roll_pitch_yaw();
-        let v_b: [f64; 3] = state.base_linear_velocity_local().into();
-        let v_ref: [f64; 3] = ref_rot
-            .inverse_transform_vector(&Vector3::from(current.root_linear_velocity))
-            .into();
-        let q_ref_tracked: Vec<f64> = self.tracked.iter().map(|&j| current.q[j]).collect();
-        let step = self.rewards.step(&RewardInput {
-            q,
-            qd,
+        Ok(Features {
+            rpy: roll_pitch_yaw(&state.base_orientation_xyzw),
+            rpy_ref: current.root_roll_pitch_yaw(),
+            base_lin_vel: state.base_linear_velocity_local().into(),
+            lin_vel_ref_local: ref_rot
+                .inverse_transform_vector(&Vector3::from(current.root_linear_velocity))
+                .into(),
+            q_ref_tracked: self.tracked.iter().map(|&j| current.q[j]).collect(),
+            foot_pos,
+            foot_vel,
+            foot_heights,
+        })
+    }
+
+    /// Stage 5, the reward of the tick from the state and its features; `lower_dofs` are the
+    /// DoFs the dof-error term penalises.
+    fn reward(
+        &mut self,
+        state: &RobotState,
+        features: &Features,
+        lower_dofs: &[usize],
+    ) -> Result<RewardStep, ControlError> {
+        self.rewards.step(&RewardInput {
+            q: state.joint_positions(),
+            qd: state.joint_velocities(),
             qd_prev: &self.qd_prev,
             q_default: &self.default_pose,
             torques: &state.tau,
@@ -818,72 +1075,36 @@ impl EpisodeStepper {
             q_lo: &self.q_lo,
             q_hi: &self.q_hi,
             tracked_dofs: &self.tracked,
-            q_ref_tracked: &q_ref_tracked,
-            lower_dofs: controller.lower().dofs(),
+            q_ref_tracked: &features.q_ref_tracked,
+            lower_dofs,
             key_body_pos: &self.key_pos,
             key_body_pos_ref: &self.key_ref,
-            base_lin_vel: v_b,
-            lin_vel_ref_local: v_ref,
+            base_lin_vel: features.base_lin_vel,
+            lin_vel_ref_local: features.lin_vel_ref_local,
             base_ang_vel: state.base_angular_velocity_local().into(),
             projected_gravity: state.imu.projected_gravity,
-            rpy,
-            rpy_ref,
-            foot_forces,
-            foot_vel: &foot_vel,
-            foot_heights: &foot_heights,
+            rpy: features.rpy,
+            rpy_ref: features.rpy_ref,
+            // The feet are the embodiment's contact links, in the world spec's order: their
+            // forces are the state's first entries.
+            foot_forces: &state.contact_forces[..self.feet.len()],
+            foot_vel: &features.foot_vel,
+            foot_heights: &features.foot_heights,
             collision_forces: &[],
             action: &self.action,
             action_prev: &self.action_prev,
-        });
-        let step = match step {
-            Ok(s) => s,
-            Err(e) => {
-                return Ok(self.finish(EndReason::NonFiniteState {
-                    detail: e.to_string(),
-                }))
-            }
-        };
-        self.cumulative += step.total;
-        for (s, c) in self.term_sums.iter_mut().zip(step.contributions) {
-            *s += c;
-        }
-        let tracked = &self.tracked;
-        let dof_sq: f64 = tracked.iter().map(|&j| (q[j] - current.q[j]).powi(2)).sum();
-        self.sums[0] += if tracked.is_empty() {
-            0.0
-        } else {
-            dof_sq / tracked.len() as f64
-        };
-        self.sums[1] += wrap_angle(rpy[2] - rpy_ref[2]).powi(2);
-        self.sums[2] += (0..3).map(|i| (v_b[i] - v_ref[i]).powi(2)).sum::<f64>() / 3.0;
-        self.sums[3] += ((rpy[0] - rpy_ref[0]).powi(2) + (rpy[1] - rpy_ref[1]).powi(2)) / 2.0;
-        self.lived += 1;
-        if let Some(tr) = self.trajectory.as_mut() {
-            tr.time.push(t_after);
-            tr.q.extend_from_slice(q);
-            tr.q_reference.extend_from_slice(&current.q);
-            tr.targets.extend_from_slice(&targets.q);
-            tr.base_position.extend_from_slice(&state.base_position);
-            tr.base_orientation_xyzw
-                .extend_from_slice(&state.base_orientation_xyzw);
-            for k in spec.keypoints() {
-                tr.keypoints
-                    .extend_from_slice(k.position(model, &self.data).as_slice());
-            }
-            tr.reference_keypoints.extend_from_slice(&current.keypoints);
-            tr.reward.push(step.total);
-        }
-        self.qd_prev.copy_from_slice(qd);
-        self.action_prev.copy_from_slice(&self.action);
-        self.targets_prev = Some(targets.q);
-        self.feet_prev = Some(foot_pos);
+        })
+    }
 
+    /// Stage 7, termination: a fall, a tilt, a tracking error over the limit (`dof_sq` is
+    /// ‖q_S − q̂_S‖²), or the episode's last tick.
+    fn termination(&self, state: &RobotState, dof_sq: f64) -> Option<EndReason> {
         let tm = &self.config.termination;
         let height = state.base_position[2];
         let g = state.imu.projected_gravity;
         let tilt = (-g[2]).clamp(-1.0, 1.0).acos();
-        let floating = model.is_floating();
-        let end = if tm.min_base_height.is_some_and(|h| floating && height < h) {
+        let floating = self.spec.model().is_floating();
+        if tm.min_base_height.is_some_and(|h| floating && height < h) {
             Some(EndReason::Fell { height })
         } else if tm.max_tilt.is_some_and(|m| floating && tilt > m) {
             Some(EndReason::Tilted { tilt })
@@ -895,12 +1116,7 @@ impl EpisodeStepper {
             Some(EndReason::Completed)
         } else {
             None
-        };
-        self.end = end.clone();
-        Ok(TickOutcome {
-            reward: step.total,
-            end,
-        })
+        }
     }
 
     /// The report of the episode so far (complete once it has ended).
@@ -929,10 +1145,10 @@ impl EpisodeStepper {
             ticks: lived,
             fallbacks: self.fallbacks.clone(),
             metrics: EpisodeMetrics {
-                dof_position_mse: mean(self.sums[0]),
-                yaw_mse: mean(self.sums[1]),
-                linear_velocity_mse: mean(self.sums[2]),
-                roll_pitch_mse: mean(self.sums[3]),
+                dof_position_mse: mean(self.tracking.dof_position),
+                yaw_mse: mean(self.tracking.yaw),
+                linear_velocity_mse: mean(self.tracking.linear_velocity),
+                roll_pitch_mse: mean(self.tracking.roll_pitch),
                 cumulative_reward: self.cumulative,
                 reward_terms: RewardTerm::ALL
                     .iter()
@@ -980,6 +1196,18 @@ impl<'a> EpisodeRunner<'a> {
         sampler: &ReferenceSampler,
         config: &EpisodeConfig,
     ) -> Result<Episode, ControlError> {
+        self.run_observed(world, controller, sampler, config, &mut NoObserver)
+    }
+
+    /// [`run`](Self::run), showing every tick to `observer` (a live viewer, a logger).
+    pub fn run_observed(
+        &mut self,
+        world: &mut dyn World,
+        controller: &mut DecoupledController,
+        sampler: &ReferenceSampler,
+        config: &EpisodeConfig,
+        observer: &mut dyn EpisodeObserver,
+    ) -> Result<Episode, ControlError> {
         let lower = controller.lower().dofs().to_vec();
         let mut stepper = EpisodeStepper::new(
             Arc::new(self.spec.clone()),
@@ -990,7 +1218,7 @@ impl<'a> EpisodeRunner<'a> {
         )?;
         stepper.reset(world, controller, None, None)?;
         loop {
-            let outcome = stepper.tick(world, controller)?;
+            let outcome = stepper.tick_observed(world, controller, observer)?;
             if outcome.end.is_some() {
                 break;
             }

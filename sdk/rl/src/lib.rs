@@ -5,6 +5,8 @@
 //! and scores it ([`episode`]), the reward terms ([`reward`]) and the domain randomization and
 //! pushes ([`randomize`]).
 
+#![warn(missing_docs)]
+
 pub mod episode;
 pub mod randomize;
 pub mod reward;

@@ -1,4 +1,4 @@
-//! Domain randomization and pushes (SignBot's ranges, rl.md §8), drawn here and applied by the
+//! Domain randomization and pushes (SignBot's ranges), drawn here and applied by the
 //! backend through [`World::set_dynamics`](signbot_core::sim::World::set_dynamics) and
 //! [`World::push`](signbot_core::sim::World::push), so every backend sees the same draws for a seed.
 
@@ -6,6 +6,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use signbot_control::ControlError;
+use signbot_core::embodiment::{EmbodimentSpec, PolicyEntry};
 use signbot_core::model::RobotModel;
 use signbot_core::sim::DynamicsParams;
 
@@ -14,6 +15,7 @@ pub type Range = [f64; 2];
 
 /// Mass added to one link, with a random centre-of-mass offset.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AddedMass {
     /// The link (SignBot: `torso_link`).
     pub link: String,
@@ -23,8 +25,10 @@ pub struct AddedMass {
     pub com_offset: f64,
 }
 
-/// What to randomize and how much.
+/// What to randomize and how much: an embodiment's is its manifest's `[policy.randomization]`
+/// table ([`Randomization::for_embodiment`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Randomization {
     /// Ground friction, drawn from `buckets` evenly spaced values in the range.
     pub friction: Option<(Range, usize)>,
@@ -42,37 +46,27 @@ pub struct Randomization {
 }
 
 impl Randomization {
-    /// SignBot's randomization of H1 (rl.md §8).
-    pub fn signbot_h1() -> Self {
-        let links = [
-            "pelvis",
-            "left_hip_yaw_link",
-            "left_hip_roll_link",
-            "left_hip_pitch_link",
-            "right_hip_yaw_link",
-            "right_hip_roll_link",
-            "right_hip_pitch_link",
-            "torso_link",
-            "left_shoulder_pitch_link",
-            "left_shoulder_roll_link",
-            "left_shoulder_yaw_link",
-            "left_elbow_link",
-            "left_hand_link",
-            "right_shoulder_pitch_link",
-            "right_shoulder_pitch_link",
-            "right_shoulder_roll_link",
-            "right_shoulder_yaw_link",
-            "right_elbow_link",
-            "right_hand_link",
-        ];
+    /// The embodiment's randomization: its manifest's `[policy.randomization]` table, else
+    /// [`generic`](Self::generic). A table that is not a randomization is an error naming the
+    /// manifest and the table.
+    pub fn for_embodiment(spec: &EmbodimentSpec) -> Result<Self, ControlError> {
+        match spec
+            .policy_entry(PolicyEntry::Randomization)
+            .map_err(|e| ControlError::from_manifest("randomization", e))?
+        {
+            Some(r) => Ok(r),
+            None => Ok(Self::generic()),
+        }
+    }
+
+    /// SignBot's ranges of what names no link, for any robot: ground friction 0.6–2.0 in 64
+    /// buckets, motor strength and PD gain scales 0.8–1.2, gravity ±0.1 m/s² per axis every
+    /// 10 s. No mass changes: their links are the robot's own.
+    pub fn generic() -> Self {
         Self {
             friction: Some(([0.6, 2.0], 64)),
-            added_mass: Some(AddedMass {
-                link: "torso_link".into(),
-                mass: [-1.0, 5.0],
-                com_offset: 0.07,
-            }),
-            link_mass_scale: Some((links.iter().map(|s| s.to_string()).collect(), [0.75, 1.25])),
+            added_mass: None,
+            link_mass_scale: None,
             motor_strength: Some([0.8, 1.2]),
             pd_gain_scale: Some([0.8, 1.2]),
             gravity: Some((10.0, 0.1)),
@@ -312,19 +306,81 @@ mod tests {
         signbot_testing::repository_embodiment("h1", "h1.toml")
     }
 
+    /// SignBot's randomization of H1, from the H1 manifest.
+    fn signbot_h1() -> Randomization {
+        Randomization::for_embodiment(&h1()).unwrap()
+    }
+
+    #[test]
+    fn the_h1_manifest_holds_the_randomization_the_sdk_coded() {
+        // `Randomization::signbot_h1()` before the ranges became data.
+        let links = [
+            "pelvis",
+            "left_hip_yaw_link",
+            "left_hip_roll_link",
+            "left_hip_pitch_link",
+            "right_hip_yaw_link",
+            "right_hip_roll_link",
+            "right_hip_pitch_link",
+            "torso_link",
+            "left_shoulder_pitch_link",
+            "left_shoulder_roll_link",
+            "left_shoulder_yaw_link",
+            "left_elbow_link",
+            "left_hand_link",
+            "right_shoulder_pitch_link",
+            "right_shoulder_pitch_link",
+            "right_shoulder_roll_link",
+            "right_shoulder_yaw_link",
+            "right_elbow_link",
+            "right_hand_link",
+        ];
+        let as_coded = Randomization {
+            friction: Some(([0.6, 2.0], 64)),
+            added_mass: Some(AddedMass {
+                link: "torso_link".into(),
+                mass: [-1.0, 5.0],
+                com_offset: 0.07,
+            }),
+            link_mass_scale: Some((links.iter().map(|s| s.to_string()).collect(), [0.75, 1.25])),
+            motor_strength: Some([0.8, 1.2]),
+            pd_gain_scale: Some([0.8, 1.2]),
+            gravity: Some((10.0, 0.1)),
+        };
+        assert_eq!(signbot_h1(), as_coded);
+        // The generic one is it without the link masses (what `signbot run --randomize` gave
+        // robots other than H1).
+        let mut without_masses = as_coded;
+        without_masses.added_mass = None;
+        without_masses.link_mass_scale = None;
+        assert_eq!(Randomization::generic(), without_masses);
+    }
+
+    #[test]
+    fn a_misspelt_randomization_key_is_an_error_naming_the_manifest() {
+        let spec = h1();
+        let path = spec.manifest_path().to_owned();
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("pd_gain_scale = [", "pd_gains_scale = [");
+        let spec = EmbodimentSpec::from_sources(&text, &path, spec.urdf()).unwrap();
+        let err = Randomization::for_embodiment(&spec)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("h1.toml")
+                && err.contains("[policy.randomization]")
+                && err.contains("pd_gains_scale"),
+            "{err}"
+        );
+    }
+
     #[test]
     fn signbot_draws_stay_in_their_ranges_and_are_seeded() {
         let spec = h1();
         let dofs: Vec<usize> = (0..11).collect();
         let mut rng = rand::rngs::SmallRng::seed_from_u64(123);
-        let r = Randomizer::new(
-            Randomization::signbot_h1(),
-            spec.model(),
-            &dofs,
-            1.0,
-            &mut rng,
-        )
-        .unwrap();
+        let r = Randomizer::new(signbot_h1(), spec.model(), &dofs, 1.0, &mut rng).unwrap();
         for _ in 0..200 {
             let p = r.episode(&mut rng);
             p.validate(55).unwrap();
@@ -361,22 +417,8 @@ mod tests {
         }
         let mut a = rand::rngs::SmallRng::seed_from_u64(5);
         let mut b = rand::rngs::SmallRng::seed_from_u64(5);
-        let ra = Randomizer::new(
-            Randomization::signbot_h1(),
-            spec.model(),
-            &dofs,
-            1.0,
-            &mut a,
-        )
-        .unwrap();
-        let rb = Randomizer::new(
-            Randomization::signbot_h1(),
-            spec.model(),
-            &dofs,
-            1.0,
-            &mut b,
-        )
-        .unwrap();
+        let ra = Randomizer::new(signbot_h1(), spec.model(), &dofs, 1.0, &mut a).unwrap();
+        let rb = Randomizer::new(signbot_h1(), spec.model(), &dofs, 1.0, &mut b).unwrap();
         assert_eq!(ra.episode(&mut a), rb.episode(&mut b));
     }
 
@@ -384,7 +426,7 @@ mod tests {
     fn unknown_links_and_bad_ranges_are_refused() {
         let spec = h1();
         let mut rng = rand::rngs::SmallRng::seed_from_u64(1);
-        let mut c = Randomization::signbot_h1();
+        let mut c = signbot_h1();
         c.added_mass.as_mut().unwrap().link = "no_link".into();
         let e = Randomizer::new(c, spec.model(), &[], 1.0, &mut rng)
             .unwrap_err()

@@ -1,4 +1,4 @@
-//! SignBot's lower-body RL reward (paper Table B.1, rl.md §4), term by term.
+//! SignBot's lower-body RL reward (paper §IV-B, Table B.1), term by term.
 //!
 //! Each term is a small pure function of the step's quantities; [`RewardState`] evaluates the
 //! weighted sum the way the training code does: every weight is multiplied by the policy step
@@ -42,7 +42,7 @@ pub const FEET_HEIGHT_TARGET: f64 = 0.2;
 // One list drives the enum, the stable names and the weight struct, so they cannot drift apart.
 macro_rules! reward_terms {
     ($( $variant:ident, $field:ident, $doc:literal; )+) => {
-        /// One term of the reward table (rl.md §4), in the table's order.
+        /// One term of the reward table (paper Table B.1), in the table's order.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub enum RewardTerm {
             $( #[doc = $doc] $variant, )+
@@ -132,7 +132,7 @@ impl fmt::Display for RewardTerm {
 }
 
 impl RewardWeights {
-    /// SignBot's weights (SB column of rl.md §4; collision commented out, feet_height 0).
+    /// SignBot's weights (its `h1_mimic_linker_config.py`; collision commented out, feet_height 0).
     pub fn signbot() -> Self {
         Self {
             alive: 1.0,
@@ -160,7 +160,7 @@ impl RewardWeights {
         }
     }
 
-    /// ExBody's weights (EX column of rl.md §4; no torques / torque_limits terms).
+    /// ExBody's weights (its `h1_mimic_config.py`; no torques / torque_limits terms).
     pub fn exbody() -> Self {
         Self {
             alive: 1.0,

@@ -9,7 +9,9 @@ use signbot_core::sim::{
     Command, DynamicsParams, PhysicsBackend, Pose, RobotState, SimError, World, WorldDims,
     WorldSpec,
 };
-use signbot_rl::episode::{EndReason, EpisodeConfig, EpisodeRunner, EpisodeStepper};
+use signbot_rl::episode::{
+    EndReason, EpisodeConfig, EpisodeObserver, EpisodeRunner, EpisodeStepper, TickView,
+};
 
 fn hand() -> EmbodimentSpec {
     EmbodimentSpec::from_manifest_file(concat!(
@@ -64,7 +66,7 @@ fn soft_world(spec: &EmbodimentSpec) -> Box<dyn World> {
 }
 
 fn soft_config(spec: &EmbodimentSpec) -> EpisodeConfig {
-    let mut config = EpisodeConfig::for_embodiment(spec);
+    let mut config = EpisodeConfig::for_embodiment(spec).unwrap();
     // Fingers of grams move at the tracker's 8 rad/s: the reference backend's semi-implicit
     // integration of these soft gains needs 5 kHz to stay stable (at 1 kHz it diverged).
     config.physics_hz = Some(5000.0);
@@ -116,6 +118,87 @@ fn the_linker_hand_tracks_a_curl_on_the_reference_backend() {
         "{}",
         r.metrics.max_target_step
     );
+}
+
+/// Every tick an observer was shown, and the ends.
+#[derive(Debug, Default)]
+struct Log {
+    ticks: Vec<usize>,
+    times: Vec<f64>,
+    rewards: Vec<f64>,
+    q_reference: Vec<f64>,
+    ended_at_tick: Vec<bool>,
+    ends: Vec<EndReason>,
+}
+
+impl EpisodeObserver for Log {
+    fn on_tick(&mut self, tick: &TickView<'_>) {
+        self.ticks.push(tick.tick);
+        self.times.push(tick.time);
+        self.rewards.push(tick.reward.total);
+        self.q_reference.extend_from_slice(&tick.reference.q);
+        self.ended_at_tick.push(tick.end.is_some());
+    }
+
+    fn on_end(&mut self, end: &EndReason) {
+        self.ends.push(end.clone());
+    }
+}
+
+#[test]
+fn an_observer_sees_each_scored_tick_once_in_order_and_changes_nothing() {
+    let spec = hand();
+    let sampler = ReferenceSampler::for_embodiment(curling(&spec, 1.0), &spec).unwrap();
+    let config = soft_config(&spec);
+    let plain = EpisodeRunner::new(&spec, "reference")
+        .run(
+            soft_world(&spec).as_mut(),
+            &mut controller(&spec),
+            &sampler,
+            &config,
+        )
+        .unwrap();
+    let mut log = Log::default();
+    let observed = EpisodeRunner::new(&spec, "reference")
+        .run_observed(
+            soft_world(&spec).as_mut(),
+            &mut controller(&spec),
+            &sampler,
+            &config,
+            &mut log,
+        )
+        .unwrap();
+    assert_eq!(observed, plain, "observing changes no number");
+    let t = observed.trajectory.unwrap();
+    assert_eq!(log.ticks, (0..observed.report.ticks).collect::<Vec<_>>());
+    assert_eq!(log.times, t.time);
+    assert_eq!(log.rewards, t.reward);
+    assert_eq!(log.q_reference, t.q_reference);
+    let last = log.ended_at_tick.len() - 1;
+    assert!(log.ended_at_tick[last] && !log.ended_at_tick[..last].contains(&true));
+    assert_eq!(log.ends, vec![EndReason::Completed]);
+
+    // A closure is an observer too; a tick that is not scored is not shown, its end is.
+    let inner = soft_world(&spec);
+    let mut world = NanAfter {
+        inner,
+        steps: 0,
+        after: 500,
+        corrupted: None,
+        commands: Vec::new(),
+    };
+    let mut shown = 0;
+    let episode = EpisodeRunner::new(&spec, "reference")
+        .run_observed(
+            &mut world,
+            &mut controller(&spec),
+            &sampler,
+            &config,
+            &mut |_: &TickView<'_>| shown += 1,
+        )
+        .unwrap();
+    assert_eq!(shown, episode.report.ticks);
+    assert_eq!(shown, 4);
 }
 
 /// A world that reports a NaN joint velocity from its `after`-th step on (a test double for a
@@ -226,7 +309,7 @@ fn a_reference_for_another_embodiment_or_too_short_is_an_error() {
         "{err}"
     );
     let sampler = ReferenceSampler::for_embodiment(curling(&spec, 1.0), &spec).unwrap();
-    let mut config = EpisodeConfig::for_embodiment(&spec);
+    let mut config = EpisodeConfig::for_embodiment(&spec).unwrap();
     config.duration = Some(3.0);
     let err = EpisodeStepper::new(
         std::sync::Arc::new(spec.clone()),

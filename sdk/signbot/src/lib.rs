@@ -19,6 +19,8 @@
 //! Units are SI; frames are z-up, x forward, right-handed. Quaternions name their order at every
 //! boundary (the floating base's is **xyzw**).
 
+#![warn(missing_docs)]
+
 pub use signbot_core::{
     cerebral, dynamics, embodiment, fs, kinematics, model, rotation, side, sim, spatial,
 };

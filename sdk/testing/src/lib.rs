@@ -1,6 +1,8 @@
 //! Helpers shared by the workspace's backend tests (rapier, MuJoCo): the repository's
 //! embodiments and small robots as URDF text. Not a stable API.
 
+#![warn(missing_docs)]
+
 use signbot_core::embodiment::EmbodimentSpec;
 
 /// An embodiment of this repository: the manifest `embodiments/<dir>/<manifest>`.

@@ -7,6 +7,8 @@
 //! conformance` command runs every backend in its own child process, so a backend that aborts
 //! fails its cases instead of the suite.
 
+#![warn(missing_docs)]
+
 mod cases;
 mod embodiment_cases;
 mod models;

@@ -1,6 +1,8 @@
 //! The h1 embodiment as a plugin library, loaded by `signbot --plugin` or found in the
 //! workspace's build directory.
 
+#![warn(missing_docs)]
+
 signbot_plugin::export_embodiments!(
     "h1",
     env!("CARGO_PKG_VERSION"),

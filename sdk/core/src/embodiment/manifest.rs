@@ -22,6 +22,8 @@ pub(crate) struct Manifest {
     pub(crate) frames: FramesSection,
     #[serde(default)]
     pub(crate) retarget: RetargetSection,
+    #[serde(default)]
+    pub(crate) policy: PolicySection,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -123,6 +125,32 @@ pub(crate) struct KeypointEntry {
     pub(crate) link: String,
     #[serde(default)]
     pub(crate) offset: Option<[f64; 3]>,
+}
+
+/// `[policy]`: the tables a learned lower body of the robot is built from, kept as written. Their
+/// types belong to the control and RL crates, which read them through
+/// [`EmbodimentSpec::policy_entry`](super::EmbodimentSpec::policy_entry); a misspelt table is a
+/// parse error here.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PolicySection {
+    #[serde(default)]
+    pub(crate) observation: Option<toml::Table>,
+    #[serde(default)]
+    pub(crate) actions: Option<toml::Table>,
+    #[serde(default)]
+    pub(crate) randomization: Option<toml::Table>,
+}
+
+impl PolicySection {
+    pub(crate) fn get(&self, entry: super::PolicyEntry) -> Option<&toml::Table> {
+        use super::PolicyEntry as E;
+        match entry {
+            E::Observation => self.observation.as_ref(),
+            E::Actions => self.actions.as_ref(),
+            E::Randomization => self.randomization.as_ref(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]

@@ -2,9 +2,10 @@
 //!
 //! An embodiment is described by a **manifest** (TOML) beside its URDF, so a new robot needs no
 //! Rust: joint groups, default pose, PD gains and torque limits, keypoint frames, contact links,
-//! spawn height, the lower-body controller kind, control rates, and the body and hand retargeting
-//! configuration. The format is documented by a commented example,
-//! [`EXAMPLE_MANIFEST`] (`sdk/src/embodiment/example_manifest.toml`).
+//! spawn height, the lower-body controller kind, control rates, the body and hand retargeting
+//! configuration, and what a learned lower body reads and drives ([`PolicyEntry`]). The format is
+//! documented by a commented example, [`EXAMPLE_MANIFEST`]
+//! (`sdk/core/src/embodiment/example_manifest.toml`).
 //!
 //! [`EmbodimentSpec`] is a manifest resolved against its model: every name is an index, every
 //! pattern expanded, every value checked. [`Embodiment`] is the trait the rest of the SDK takes;
@@ -271,6 +272,42 @@ pub struct HandRetargetConfig {
     pub normal_delta: f64,
 }
 
+/// A table of the manifest's `[policy]`: data a learned lower body of the robot is built from.
+/// The types are the control and RL crates' (named below); the manifest keeps the tables as
+/// written and [`EmbodimentSpec::policy_entry`] reads one as such a type. A robot without a table
+/// gets what those crates derive from its groups and keypoints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum PolicyEntry {
+    /// `[policy.observation]`: the observation layout a policy reads, whose tracked DoFs and key
+    /// bodies the episode's rewards and metrics use
+    /// (`signbot_control::observation::ObservationLayout`).
+    Observation,
+    /// `[policy.actions]`: how a policy's actions become joint targets
+    /// (`signbot_control::policy::ActionConfig`).
+    Actions,
+    /// `[policy.randomization]`: the domain randomization of training
+    /// (`signbot_rl::randomize::Randomization`).
+    Randomization,
+}
+
+impl PolicyEntry {
+    /// The table's key under `[policy]`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Observation => "observation",
+            Self::Actions => "actions",
+            Self::Randomization => "randomization",
+        }
+    }
+}
+
+impl fmt::Display for PolicyEntry {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "[policy.{}]", self.key())
+    }
+}
+
 /// A manifest resolved against its robot model.
 #[derive(Debug, Clone)]
 pub struct EmbodimentSpec {
@@ -290,6 +327,7 @@ pub struct EmbodimentSpec {
     contact_links: Vec<usize>,
     body_retarget: Option<BodyRetargetMap>,
     hand_retarget: Vec<HandRetargetConfig>,
+    policy: manifest::PolicySection,
 }
 
 impl EmbodimentSpec {
@@ -424,6 +462,27 @@ impl EmbodimentSpec {
         &self.hand_retarget
     }
 
+    /// The manifest's `[policy.<entry>]` table read as a `T`, `None` when the manifest has no such
+    /// table. A table that is not a `T` is a [`ManifestError::Toml`] naming the manifest, the
+    /// table and what is wrong.
+    pub fn policy_entry<T: serde::de::DeserializeOwned>(
+        &self,
+        entry: PolicyEntry,
+    ) -> Result<Option<T>, ManifestError> {
+        self.policy
+            .get(entry)
+            .map(|table| {
+                table
+                    .clone()
+                    .try_into()
+                    .map_err(|e: toml::de::Error| ManifestError::Toml {
+                        path: self.manifest_path.clone(),
+                        message: format!("{entry}: {}", e.message().trim_end()),
+                    })
+            })
+            .transpose()
+    }
+
     /// The summary `signbot embodiment check` prints.
     pub fn summary(&self) -> EmbodimentSummary {
         EmbodimentSummary::of(self)
@@ -462,6 +521,47 @@ mod tests {
         assert_eq!(spec.pd_gains()[hip].torque_limit, 100.0);
         let elbow = spec.model().dof_id("left_elbow").unwrap();
         assert_eq!(spec.pd_gains()[elbow].kp, 30.0);
+    }
+
+    #[test]
+    fn policy_tables_are_read_as_their_crates_types_and_errors_name_the_table() {
+        #[derive(Debug, PartialEq, Deserialize)]
+        struct Actions {
+            dofs: Vec<String>,
+            scale: f64,
+        }
+        let spec = example();
+        let actions: Actions = spec.policy_entry(PolicyEntry::Actions).unwrap().unwrap();
+        assert_eq!(actions.dofs.len(), 11);
+        assert_eq!(actions.scale, 0.25);
+        let none: Option<Actions> = spec.policy_entry(PolicyEntry::Randomization).unwrap();
+        assert!(none.is_none());
+        #[derive(Debug, Deserialize)]
+        #[allow(dead_code)]
+        struct Strict {
+            scale: String,
+        }
+        let err = spec
+            .policy_entry::<Strict>(PolicyEntry::Actions)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("example_manifest.toml") && err.contains("[policy.actions]"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_misspelt_policy_table_is_refused() {
+        let text = EXAMPLE_MANIFEST.replace("[policy.actions]", "[policy.action]");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/embodiment");
+        let urdf =
+            std::fs::read_to_string(dir.join("../../tests/fixtures/urdf/humanoid55_floating.urdf"))
+                .unwrap();
+        let err = EmbodimentSpec::from_sources(&text, dir.join("example_manifest.toml"), &urdf)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("action"), "{err}");
     }
 
     #[test]

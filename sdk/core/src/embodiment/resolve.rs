@@ -64,6 +64,7 @@ pub(super) fn resolve(
         contact_links: parts.contact_links,
         body_retarget: parts.body_retarget,
         hand_retarget: parts.hand_retarget,
+        policy: manifest.policy,
         model,
     })
 }

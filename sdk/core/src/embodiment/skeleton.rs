@@ -71,7 +71,7 @@ pub fn manifest_skeleton(model: &RobotModel, name: &str, urdf: &str) -> String {
     );
     let _ = writeln!(
         out,
-        "# the SDK's sdk/src/embodiment/example_manifest.toml.\n"
+        "# the SDK's sdk/core/src/embodiment/example_manifest.toml.\n"
     );
     let _ = writeln!(out, "[robot]");
     let _ = writeln!(out, "name = {}", toml_str(name));

@@ -284,6 +284,8 @@ fn limits(j: &urdf_rs::Joint, kind: JointKind) -> Result<JointLimits, ModelError
     Ok(out)
 }
 
+// The URDF → model stages (names, tree, order, links, joints, mimics, bodies) share index maps.
+#[allow(clippy::too_many_lines)]
 fn build(robot: &urdf_rs::Robot, base: BaseJoint) -> Result<RobotModel, ModelError> {
     if robot.links.is_empty() {
         return Err(ModelError::NoLinks {

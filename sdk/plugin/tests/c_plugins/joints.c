@@ -1,5 +1,5 @@
 /*
- * A physics backend written in C against the generated header, for sdk/tests/plugin_c.rs.
+ * A physics backend written in C against the generated header, for sdk/plugin/tests/plugin_c.rs.
  *
  * Its world is N independent unit-mass 1-DoF joints bolted to the world (q'' = tau), one per
  * actuator of the spec. The SDK's actuation law is applied here, in C:

@@ -1,6 +1,6 @@
 /*
  * A valid shared library that is not a signbot plugin: it includes the header but exports no
- * `signbot_plugin_entry`. For sdk/tests/plugin_c.rs.
+ * `signbot_plugin_entry`. For sdk/plugin/tests/plugin_c.rs.
  */
 #include "signbot_plugin.h"
 

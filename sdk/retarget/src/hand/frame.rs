@@ -5,13 +5,13 @@
 //! little) in any world frame, and return them relative to the wrist in a palm frame with **+z**
 //! from the wrist towards the middle finger. They differ in how they fix the rotation about z:
 //!
-//! - [`operator_frame_keypoints`] (dex-retargeting, retargeting.md §4.5) uses the palm plane
+//! - [`operator_frame_keypoints`] (dex-retargeting's operator frame) uses the palm plane
 //!   through the wrist, index MCP and middle MCP: **+x** is the palm normal (out of the palm),
 //!   **+y** points from the little finger to the thumb on a right hand and the other way on a
 //!   left hand. This is the frame of the Linker palms (`base_link`), left and right.
-//! - [`signbot_palm_frame_keypoints`] (SignBot's `data_process_hand.py`, retargeting.md §5 steps
-//!   2–4) points +x along the middle finger's flexion offset — see its documentation for why this
-//!   is unstable for a straight middle finger.
+//! - [`signbot_palm_frame_keypoints`] (SignBot's `data_process_hand.py`) points +x along the
+//!   middle finger's flexion offset — see its documentation for why this is unstable for a
+//!   straight middle finger.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -82,9 +82,10 @@ pub fn operator_frame_rotation(
     (mano_frame(keypoints_world) * m).transpose()
 }
 
-/// dex-retargeting's operator frame (retargeting.md §4.5): the keypoints relative to the wrist,
-/// expressed in the MANO wrist frame estimated from the palm plane (wrist, index MCP, middle MCP)
-/// and then in the operator axes through `OPERATOR2MANO` of `side`:
+/// dex-retargeting's operator frame (as its vector-retargeting example computes it): the
+/// keypoints relative to the wrist, expressed in the MANO wrist frame estimated from the palm
+/// plane (wrist, index MCP, middle MCP) and then in the operator axes through `OPERATOR2MANO` of
+/// `side`:
 ///
 /// 1. `p ← p − p₀`; `a = p₀ − p₉`; `n` = unit normal of the plane through `p₀, p₅, p₉`;
 /// 2. `x = normalise(a − (a·n) n)`, `z = x × n`, flipping `n` and `z` if `z·(p₅ − p₉) < 0`;
@@ -108,7 +109,7 @@ pub fn operator_frame_keypoints(
     )
 }
 
-/// SignBot's hand preprocessing (`data_process_hand.py`, retargeting.md §5 steps 2–4), for
+/// SignBot's hand preprocessing (`data_process_hand.py`, steps 2–4 below), for
 /// either hand (SignBot uses the same rule on both sides, with no mirroring):
 ///
 /// 2. `p ← p − p₀` (wrist-relative);

@@ -1,4 +1,4 @@
-//! Hand retargeting by the AnyTeleop / dex-retargeting **vector** method (retargeting.md §4).
+//! Hand retargeting by the AnyTeleop / dex-retargeting **vector** method (paper §IV-A).
 //!
 //! For each frame the human hand gives N vectors `h_i = P[human_task_i] − P[human_origin_i]`
 //! between its 21 keypoints, in the palm ("operator") frame ([`operator_frame_keypoints`]). The
@@ -15,7 +15,7 @@
 //!
 //! **Deliberate difference from dex-retargeting:** the smoothing term `λ‖x − x_prev‖²` is part of
 //! both the objective and its gradient. dex-retargeting adds `2λ(x − x_prev)` to the gradient only
-//! and reports `f` without it (retargeting.md §4.1), so its line searches and its `ftol_abs` test
+//! and reports `f` without it (its `VectorOptimizer`), so its line searches and its `ftol_abs` test
 //! see a different function from the one its gradient descends. The stationary points are the
 //! same (both zero `∇f_data + 2λ(x − x_prev)`); what differs is which steps are accepted and when
 //! a solve stops, so results agree to the solvers' tolerance, not bit for bit.

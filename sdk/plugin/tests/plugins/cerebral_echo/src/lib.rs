@@ -1,7 +1,9 @@
-//! A cerebral plugin for `sdk/tests/plugin_cerebral.rs`: the SDK's trivial components behind the
+//! A cerebral plugin for `sdk/plugin/tests/plugin_cerebral.rs`: the SDK's trivial components behind the
 //! cerebral ABI. The translator reads a clip's text label, the responder always answers the
 //! configured `reply`, and the generator returns a still clip of `frames` frames labelled with the
 //! text (or fails on empty text).
+
+#![warn(missing_docs)]
 
 use signbot_core::cerebral::{Cerebral, CerebralError, EchoTranslator, FixedResponder, Generator};
 use signbot_core::motion::{SmplxClip, POSE_VALUES};

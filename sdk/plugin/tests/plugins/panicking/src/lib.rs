@@ -1,10 +1,12 @@
-//! A backend plugin that panics on purpose, for `sdk/tests/plugin_panics.rs`.
+//! A backend plugin that panics on purpose, for `sdk/plugin/tests/plugin_panics.rs`.
 //!
 //! Its worlds panic in the call named by the spec option `panic_in` (`create_world`, `reset`,
 //! `command`, `step`, `push`, `set_dynamics` or `link_poses`) with the text
 //! `deliberate panic in <call>`; every other call works (one unit-mass joint, q̈ = τ).
 //! With the environment variable `SIGNBOT_TEST_ABORT_IN=<call>` it aborts the process there
 //! instead, as a C library's error handler would (the conformance suite must survive that).
+
+#![warn(missing_docs)]
 
 use signbot_core::sim::{
     Command, DynamicsParams, PhysicsBackend, Pose, RobotState, SimError, World, WorldDims,
