@@ -261,7 +261,7 @@ typedef struct SbEmbodimentVTable {
     SbStatus (*get)(size_t index, struct SbEmbodimentSource *out, struct SbError *err);
 } SbEmbodimentVTable;
 
-// An SMPL-X clip as borrowed arrays (see `signbot::motion::SmplxClip`).
+// An SMPL-X clip as borrowed arrays (see `signbot_core::motion::SmplxClip`).
 typedef struct SbClipView {
     // Frames per second.
     double fps;

@@ -24,7 +24,7 @@ fn header_path() -> PathBuf {
 }
 
 fn abi_path() -> PathBuf {
-    sdk_dir().join("src").join("plugin").join("abi.rs")
+    sdk_dir().join("src").join("abi.rs")
 }
 
 /// The header as cbindgen generates it now.
