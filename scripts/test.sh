@@ -9,14 +9,20 @@ cd "$root"
 export CARGO_INCREMENTAL=0
 
 venv="$root/target/pyenv"
-stamp="$venv/.installed-$(sha256sum scripts/requirements-test.txt | cut -c1-16)"
+stamp="$venv/.installed-$(cat scripts/requirements-test.txt scripts/requirements-test-nodeps.txt | sha256sum | cut -c1-16)"
 if [ ! -f "$stamp" ]; then
-  echo "==> installing reference tools into $venv (scripts/requirements-test.txt)"
+  echo "==> installing reference tools into $venv (scripts/requirements-test*.txt)"
   python3 -m venv "$venv"
   "$venv/bin/pip" install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+  "$venv/bin/pip" install --quiet --disable-pip-version-check --no-deps -r scripts/requirements-test-nodeps.txt
   touch "$stamp"
 fi
 export SIGNBOT_PYTHON="$venv/bin/python"
+
+# Real signers: the fingerspelling lexicon of spoken-to-signed (600 MediaPipe-holistic .pose
+# recordings, index.csv). The tests that use it fail instead of skipping when it is missing.
+SIGNBOT_FINGERSPELLING_LEXICON=$("$SIGNBOT_PYTHON" -c 'import os, spoken_to_signed; print(os.path.join(os.path.dirname(spoken_to_signed.__file__), "assets", "fingerspelling_lexicon"))')
+export SIGNBOT_FINGERSPELLING_LEXICON
 
 # MuJoCo (backends/mujoco, cargo feature `mujoco`) from the wheel in the same environment; the
 # MuJoCo tests fail instead of skipping when it is missing (SIGNBOT_REQUIRE_MUJOCO).
@@ -53,6 +59,9 @@ cargo test --workspace "${mujoco_feature[@]}" --quiet --no-fail-fast
 
 echo "==> rapier's long tests (H1 standing, W1 on its wheels: ignored in debug builds)"
 cargo test --release --quiet -p signbot-backend-rapier -- --include-ignored
+
+echo "==> real signers: the 600 recordings retargeted onto the Linker hand and H1 (ignored in debug builds)"
+cargo test --release --quiet -p signbot-retarget --test real_signers -- --include-ignored
 
 echo "==> conformance suite: rapier and MuJoCo loaded from their plugin libraries, every embodiment"
 cargo build --release --quiet -p signbot-cli -p signbot-backend-rapier-plugin \

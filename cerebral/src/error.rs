@@ -83,6 +83,35 @@ pub enum Error {
         /// What is wrong (with the index line when it is the index's fault).
         detail: String,
     },
+    /// A dictionary index has no row for the language pair asked for.
+    #[error(
+        "dictionary {path}: no entries for signed language {signed_language:?} with spoken \
+         language {spoken_language:?}; the index has (signed/spoken): {}",
+        available.join(", ")
+    )]
+    LanguagePair {
+        /// The index file.
+        path: PathBuf,
+        /// The signed language asked for.
+        signed_language: String,
+        /// The spoken language asked for.
+        spoken_language: String,
+        /// The pairs the index has, as `signed/spoken` (`ase/en`).
+        available: Vec<String>,
+    },
+    /// A word has no entry and its letters are not all in the manual alphabet.
+    #[error(
+        "cannot fingerspell {word:?} in {signed_language}: no recording of the letter(s) {}",
+        letters.join(", ")
+    )]
+    MissingLetters {
+        /// The word.
+        word: String,
+        /// The characters without a letter entry, in order of appearance.
+        letters: Vec<String>,
+        /// The signed language.
+        signed_language: String,
+    },
     /// A clip given to the translator or the stitcher is not usable.
     #[error("invalid clip: {detail}")]
     InvalidClip {
@@ -116,7 +145,12 @@ impl From<Error> for CerebralError {
                     detail: e.to_string(),
                 }
             }
-            Error::Unspellable { .. } => CerebralError::Unsupported {
+            Error::Unspellable { .. } | Error::MissingLetters { .. } => {
+                CerebralError::Unsupported {
+                    detail: e.to_string(),
+                }
+            }
+            Error::LanguagePair { .. } => CerebralError::Unsupported {
                 detail: e.to_string(),
             },
             other => CerebralError::Failed {

@@ -7,10 +7,11 @@ use std::path::PathBuf;
 use signbot::cerebral::{Cerebral, Speaker, Utterance};
 use signbot::control::episode::{EpisodeConfig, EpisodeRunner};
 use signbot::control::{DecoupledController, ReferenceSampler};
-use signbot::motion::io::{read_clip, write_clip, write_reference, NativeFormat};
+use signbot::motion::io::{read_motion, write_clip, write_reference, NativeFormat};
+use signbot::motion::HumanMotion;
 use signbot::plugin::Plugin;
-use signbot::retarget::retarget_clip;
 use signbot::sim::WorldSpec;
+use signbot_cerebral::generate::pose_dictionary::PoseDictionary;
 
 use crate::{backends, embodiment_cmd, files, run_cmd};
 
@@ -25,7 +26,8 @@ pub(crate) struct ChatArgs {
     /// The user's turn as text, e.g. "hello, what do you want to buy?".
     #[arg(long, conflicts_with = "motion")]
     pub(crate) text: Option<String>,
-    /// The user's turn as a sign-motion file (an SMPL-X clip), translated first.
+    /// The user's turn as a sign-motion file, translated first: an SMPL-X clip or a real
+    /// signer's keypoints (pose-format `.pose`, MediaPipe holistic or OpenPose).
     #[arg(long, value_name = "PATH")]
     pub(crate) motion: Option<PathBuf>,
     /// The responder: cashier (offline, the paper's supermarket scenario), chat (an
@@ -33,6 +35,17 @@ pub(crate) struct ChatArgs {
     /// SIGNBOT_LLM_API_KEY; DeepSeek-Chat by default), env (SIGNBOT_RESPONDER decides).
     #[arg(long, default_value = "cashier")]
     pub(crate) responder: String,
+    /// A folder of real signers' recordings (pose-format `.pose` files with spoken-to-signed's
+    /// `index.csv`): the reply is signed from its entries, fingerspelled from its letters for
+    /// the other words, instead of by the lexicon's generator.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) dictionary: Option<PathBuf>,
+    /// The signed language of --dictionary entries (its index's `signed_language`; ISO 639-3).
+    #[arg(long, default_value = "ase", requires = "dictionary")]
+    pub(crate) signed_language: String,
+    /// The spoken language of --dictionary entries (its index's `spoken_language`).
+    #[arg(long, default_value = "en", requires = "dictionary")]
+    pub(crate) spoken_language: String,
     /// A cerebral plugin library to use instead of the built-in stack.
     #[arg(long, value_name = "PATH")]
     pub(crate) cerebral: Option<PathBuf>,
@@ -63,6 +76,35 @@ fn stack(args: &ChatArgs) -> Result<(Cerebral, String), String> {
     }
 }
 
+/// The reply as sign motion: the generator's (SMPL-X), or real signers' recordings from the
+/// dictionary folder (keypoints) with the glosses used.
+fn reply_motion(
+    args: &ChatArgs,
+    cerebral: &mut Cerebral,
+    reply: &str,
+) -> Result<(HumanMotion, Option<Vec<String>>), String> {
+    Ok(match &args.dictionary {
+        Some(dir) => {
+            let dictionary =
+                PoseDictionary::open(dir, &args.signed_language, &args.spoken_language)
+                    .map_err(|e| e.to_string())?;
+            let signed = dictionary
+                .sign(reply)
+                .map_err(|e| format!("signing the reply from {}: {e}", dir.display()))?;
+            (HumanMotion::Keypoints(signed.clip), Some(signed.glosses))
+        }
+        None => (
+            HumanMotion::Smplx(
+                cerebral
+                    .generator
+                    .generate(reply)
+                    .map_err(|e| format!("signing the reply: {e}"))?,
+            ),
+            None,
+        ),
+    })
+}
+
 pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
@@ -80,12 +122,12 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
             t.to_owned()
         }
         (None, Some(m)) => {
-            let clip = read_clip(m).map_err(|e| e.to_string())?;
-            let mut unlabeled = clip.clone();
-            unlabeled.text = None;
+            // Any human motion: an SMPL-X clip or a real signer's keypoints (.pose); the
+            // translator reads the motion, not a label the file may carry.
+            let unlabeled = read_motion(m).map_err(|e| e.to_string())?.without_text();
             let t = cerebral
                 .translator
-                .translate(&unlabeled)
+                .translate_motion(&unlabeled)
                 .map_err(|e| format!("translating {}: {e}", m.display()))?;
             say("user (signs, translated)", &t);
             t
@@ -106,25 +148,27 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
         .respond(&conversation)
         .map_err(|e| format!("responding: {e}"))?;
     say("robot (reply)", &reply);
-    // 3. Signs for the reply.
+    // 3. Signs for the reply: the generator's (SMPL-X), or real signers' recordings from a
+    // dictionary folder (keypoints).
     let started = std::time::Instant::now();
-    let clip = cerebral
-        .generator
-        .generate(&reply)
-        .map_err(|e| format!("signing the reply: {e}"))?;
+    let (motion, glosses) = reply_motion(args, &mut cerebral, &reply)?;
     say(
         "generate",
         &format!(
-            "{} frames at {} fps ({:.2} s of signing) in {:.0} ms",
-            clip.frames(),
-            clip.fps,
-            (clip.frames() - 1) as f64 / clip.fps,
+            "{} frames at {} fps ({:.2} s of signing{}) in {:.0} ms",
+            motion.frames(),
+            motion.fps(),
+            (motion.frames() - 1) as f64 / motion.fps(),
+            glosses.as_ref().map_or(String::new(), |g| format!(
+                ", real signers: {}",
+                g.join(" ")
+            )),
             started.elapsed().as_secs_f64() * 1e3
         ),
     );
     // 4. Retarget.
-    let reference =
-        retarget_clip(&spec, &clip).map_err(|e| format!("retargeting the reply: {e}"))?;
+    let reference = run_cmd::retarget_motion(&spec, &motion)
+        .map_err(|e| format!("retargeting the reply: {e}"))?;
     say(
         "retarget",
         &format!(
@@ -137,8 +181,15 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
     );
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
-    write_clip(args.out.join("reply_clip.json"), &clip, NativeFormat::Json)
-        .map_err(|e| e.to_string())?;
+    let clip_file = match &motion {
+        HumanMotion::Smplx(clip) => {
+            write_clip(args.out.join("reply_clip.json"), clip, NativeFormat::Json)
+                .map_err(|e| e.to_string())?;
+            "reply_clip.json, "
+        }
+        // Keypoints have no signbot file format of their own: the reference is what is kept.
+        HumanMotion::Keypoints(_) => "",
+    };
     write_reference(
         args.out.join("reply_reference.json"),
         &reference,
@@ -184,7 +235,7 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
     say(
         "files",
         &format!(
-            "{} (reply_clip.json, reply_reference.json, metrics.json, trajectory.json{})",
+            "{} ({clip_file}reply_reference.json, metrics.json, trajectory.json{})",
             args.out.display(),
             if pictures.is_empty() {
                 ""
@@ -198,7 +249,8 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "cerebral": source, "user": user, "reply": reply,
-                "clip_frames": clip.frames(), "clip_fps": clip.fps, "report": r,
+                "clip_frames": motion.frames(), "clip_fps": motion.fps(),
+                "dictionary_glosses": glosses, "report": r,
             }))
             .expect("serializes")
         );

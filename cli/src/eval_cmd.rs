@@ -85,6 +85,14 @@ pub(crate) struct EvalArgs {
     /// Print the table's rows as a JSON array on stdout (results.json holds everything).
     #[arg(long)]
     pub(crate) json: bool,
+    /// Instead of Table I: does the robot sign readably? Performs fingerspelled words (and, on
+    /// a robot with arms, lexicon sentences) on each backend and has the translator read the
+    /// robot's own keypoints; writes legibility.md and legibility.json (first --seed).
+    #[arg(long)]
+    pub(crate) legibility: bool,
+    /// The embodiments of --legibility; repeatable.
+    #[arg(long = "legibility-embodiment", value_name = "EMBODIMENT", default_values_t = ["h1".to_string(), "linker_hand".to_string()], requires = "legibility")]
+    pub(crate) legibility_embodiments: Vec<String>,
 }
 
 #[derive(Debug, Serialize)]
@@ -166,6 +174,17 @@ fn episode(
 }
 
 pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    if args.legibility {
+        return crate::legibility::run(
+            &args.legibility_embodiments,
+            &args.backends,
+            args.policy.given(),
+            args.seeds.first().copied().unwrap_or(123),
+            &args.out,
+            args.json,
+            plugins,
+        );
+    }
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let policy = run_cmd::required_policy_dir(args.policy.given(), &spec)?;
     // Check the policy before the long part.

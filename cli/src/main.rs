@@ -38,12 +38,14 @@ mod conformance_cmd;
 mod embodiment_cmd;
 mod eval_cmd;
 mod files;
+mod legibility;
 mod metrics_cmd;
 mod model_info;
 mod plugins_cmd;
 mod retarget_cmd;
 mod run_cmd;
 mod train_cmd;
+mod translate_cmd;
 
 /// A progress bar on stderr, hidden when `quiet` (`--json`) or when stderr is not a terminal.
 pub(crate) fn progress_bar(len: u64, template: &str, quiet: bool) -> ProgressBar {
@@ -90,7 +92,14 @@ Examples:
   signbot chat --embodiment h1 --text \"hello, what do you want to buy?\" --json
   signbot chat --embodiment w1 --backend mujoco --text \"thank you, goodbye\"
   signbot chat --motion signs.json            # the user's signs, translated first
+  signbot chat --motion letter.pose           # a real signer's keypoints (pose-format)
   SIGNBOT_LLM_API_KEY=... signbot chat --responder chat --text \"how are you?\"";
+
+const TRANSLATE_EXAMPLES: &str = "\
+Examples:
+  signbot translate --motion letter.pose      # a real signer (MediaPipe holistic keypoints)
+  signbot translate --motion word.pose --fingerspelling   # the manual alphabet only
+  signbot translate --motion signs.json --json";
 
 const TRAIN_EXAMPLES: &str = "\
 Examples:
@@ -109,6 +118,7 @@ const RETARGET_EXAMPLES: &str = "\
 Examples:
   signbot retarget --embodiment h1 --motion clip.npz --out h1_ref.sbm
   signbot retarget --embodiment h1 --motion clip.npz --out h1_ref.json --json
+  signbot retarget --embodiment linker_hand --motion letter.pose --out hand_ref.sbm --json
   signbot retarget --embodiment h1 --motion soke_clip/ --soke-fps 24 --out h1_ref.sbm
   signbot retarget --embodiment h1 --motion clips/ --out refs/ --no-hands   # a batch
   signbot retarget --embodiment w1 --motion a.npz --motion b.pkl --out refs/ --format json
@@ -177,11 +187,12 @@ enum Command {
     /// --embodiment, also per-robot cases. Prints a pass/fail table per backend.
     #[command(after_help = CONFORMANCE_EXAMPLES)]
     Conformance(conformance_cmd::ConformanceArgs),
-    /// Turn human sign motion (SMPL-X clips) into robot references, one clip or a batch.
+    /// Turn human sign motion into robot references, one clip or a batch.
     ///
-    /// Reads AMASS .npz, SignAvatars .pkl, SOKE folders of per-frame .pkl and signbot's
-    /// .json/.sbm clips; the body is retargeted by the dual T-pose method with IK refinement,
-    /// the hands by the vector method. One clip gives one --out file; several clips or a folder
+    /// Reads AMASS .npz, SignAvatars .pkl, SOKE folders of per-frame .pkl, signbot's
+    /// .json/.sbm clips and real signers' pose-format .pose keypoints; the body is retargeted
+    /// by the dual T-pose method with IK refinement (keypoints: IK on the arm keypoints), the
+    /// hands by the vector method. One clip gives one --out file; several clips or a folder
     /// of clips give one reference each in the --out directory.
     #[command(after_help = RETARGET_EXAMPLES)]
     Retarget(retarget_cmd::RetargetArgs),
@@ -223,6 +234,13 @@ enum Command {
     /// trajectory into --out.
     #[command(after_help = CHAT_EXAMPLES)]
     Chat(chat_cmd::ChatArgs),
+    /// Read sign motion as text: the lexicon translator on a clip or a real signer's keypoints.
+    ///
+    /// Reads an SMPL-X clip or a pose-format .pose file (MediaPipe holistic or OpenPose
+    /// keypoints of a real signer) and prints what it signs; --json adds the glosses and the
+    /// translator's confidence.
+    #[command(after_help = TRANSLATE_EXAMPLES)]
+    Translate(translate_cmd::TranslateArgs),
     /// The child side of `conformance` (one backend); prints a JSON report.
     #[command(hide = true)]
     ConformanceWorker(conformance_cmd::WorkerArgs),
@@ -305,6 +323,8 @@ fn main() -> ExitCode {
         Command::Train(args) => train_cmd::run(args, plugins),
         Command::Eval(args) => eval_cmd::run(args, plugins),
         Command::Chat(args) => chat_cmd::run(args, plugins),
+        Command::Translate(args) => translate_cmd::run(args),
+
         Command::ConformanceWorker(args) => conformance_cmd::worker(args, plugins),
     })
 }

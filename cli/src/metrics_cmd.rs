@@ -8,16 +8,19 @@ use clap::Subcommand;
 use serde_json::{json, Value};
 
 use signbot::metrics::motion::{
-    reference_metrics, smplx_part_metrics, Dtw, JpeMetrics, SmplxKeypointOptions, SmplxPart,
+    jpe_metrics, reference_metrics, smplx_part_metrics, Dtw, JpeMetrics, KeypointSeq,
+    SmplxKeypointOptions, SmplxPart,
 };
 use signbot::metrics::text::{
     text_metrics, text_metrics_with, BleuConvention, RougeConvention, TextConvention, TextLevel,
     TextScores,
 };
-use signbot::motion::io::REFERENCE_FORMAT;
-use signbot::motion::io::{read_clip, read_reference, read_soke_dir, MotionError};
+use signbot::motion::io::{detect, read_motion, read_reference, read_soke_dir};
+use signbot::motion::keypoints::BodyPoint;
+use signbot::motion::skeleton::HAND_KEYPOINT_COUNT;
 use signbot::motion::skeleton::{HumanSkeleton, HAND_POSE_VALUES};
-use signbot::motion::{RobotReference, SmplxClip};
+use signbot::motion::{HumanMotion, KeypointClip, RobotReference, SmplxClip};
+use signbot::side::Side;
 
 /// The `metrics` subcommands.
 #[derive(Debug, Subcommand)]
@@ -84,8 +87,10 @@ pub(crate) struct MotionArgs {
     /// The SMPL-X mean hand poses, a JSON file {"hands_meanl": [45 numbers], "hands_meanr":
     /// [45 numbers]} taken from your SMPL-X model file; needed for the hands of clips whose
     /// hand poses are offsets from the mean hand (SignAvatars, SOKE).
-    #[arg(long, value_name = "JSON")]
+    #[arg(long, value_name = "JSON", conflicts_with = "path")]
     pub(crate) hands_mean: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) smplx_model: crate::run_cmd::SmplxModelArg,
     /// Use the clips' root orientation, translation and lower body as given (default: zeroed
     /// as SOKE's decoder does, so only the upper body enters).
     #[arg(long)]
@@ -310,6 +315,7 @@ fn conventions(json: bool) -> Result<(), String> {
 enum Motion {
     Clip(SmplxClip),
     Reference(RobotReference),
+    Keypoints(KeypointClip),
 }
 
 fn load_motion(path: &Path, flag: &str, soke_fps: Option<f64>) -> Result<Motion, String> {
@@ -324,15 +330,14 @@ fn load_motion(path: &Path, flag: &str, soke_fps: Option<f64>) -> Result<Motion,
             .map(Motion::Clip)
             .map_err(|e| format!("{flag} {e}"));
     }
-    match read_clip(path) {
-        Ok(clip) => Ok(Motion::Clip(clip)),
-        Err(MotionError::Malformed { what, detail, .. })
-            if what == "format tag" && detail.contains(REFERENCE_FORMAT) =>
-        {
-            read_reference(path)
-                .map(Motion::Reference)
-                .map_err(|e| format!("{flag} {e}"))
-        }
+    if detect(path).is_ok_and(|k| k.is_reference()) {
+        return read_reference(path)
+            .map(Motion::Reference)
+            .map_err(|e| format!("{flag} {e}"));
+    }
+    match read_motion(path) {
+        Ok(HumanMotion::Smplx(clip)) => Ok(Motion::Clip(clip)),
+        Ok(HumanMotion::Keypoints(keypoints)) => Ok(Motion::Keypoints(keypoints)),
         Err(e) => Err(format!("{flag} {e}")),
     }
 }
@@ -382,13 +387,42 @@ fn metrics_json(m: &JpeMetrics) -> Value {
     json!({ "dtw_jpe": dtw_json(&m.dtw_jpe), "dtw_pa_jpe": dtw_json(&m.dtw_pa_jpe) })
 }
 
+/// The skeleton both clips are evaluated on, and how to describe it: an SMPL-X model's mean
+/// shape with its mean hands, the built-in skeleton with `--hands-mean`, or the built-in one.
+fn metrics_skeleton(args: &MotionArgs) -> Result<(HumanSkeleton, String), String> {
+    if let Some(model) = args.smplx_model.load()? {
+        let skeleton = model
+            .skeleton(&[])
+            .map_err(|e| format!("--smplx-model {}: {e}", model.file().display()))?;
+        return Ok((
+            skeleton,
+            format!(
+                "the SMPL-X model {} (mean shape, its mean hands) for both clips",
+                model.file().display()
+            ),
+        ));
+    }
+    let mut skeleton = HumanSkeleton::default();
+    if let Some(path) = &args.hands_mean {
+        skeleton = load_hands_mean(path, skeleton)?;
+    }
+    let text = format!(
+        "signbot built-in adult skeleton, {:.2} m, for both clips (joints only; clip betas not used)",
+        skeleton
+            .stature()
+            .unwrap_or(signbot::motion::skeleton::DEFAULT_STATURE)
+    );
+    Ok((skeleton, text))
+}
+
 fn motion(args: &MotionArgs) -> Result<(), String> {
     let (pred_path, ref_path) = (&args.pred, &args.reference);
+    let (skeleton, skeleton_text) = metrics_skeleton(args)?;
     let pred = load_motion(pred_path, "--pred", args.soke_fps)?;
     let reference = load_motion(ref_path, "--ref", args.soke_fps)?;
     let report = match (&pred, &reference) {
         (Motion::Clip(p), Motion::Clip(r)) => {
-            clip_report(p, r, args.hands_mean.as_deref(), args.full_body)?
+            clip_report(p, r, &skeleton, &skeleton_text, args.full_body)?
         }
         (Motion::Reference(p), Motion::Reference(r)) => {
             let m = reference_metrics(p, r)
@@ -406,13 +440,22 @@ fn motion(args: &MotionArgs) -> Result<(), String> {
                 "parts": {"keypoints": row},
             })
         }
+        (Motion::Keypoints(p), Motion::Keypoints(r)) => keypoint_report(p, r, None)?,
+        (Motion::Keypoints(p), Motion::Clip(r)) => {
+            keypoint_report(p, &clip_keypoints(r, &skeleton, "--ref")?, Some("ref"))?
+        }
+        (Motion::Clip(p), Motion::Keypoints(r)) => {
+            keypoint_report(&clip_keypoints(p, &skeleton, "--pred")?, r, Some("pred"))?
+        }
         _ => {
             let kind = |m: &Motion| match m {
                 Motion::Clip(_) => "an SMPL-X clip",
                 Motion::Reference(_) => "a robot reference",
+                Motion::Keypoints(_) => "a keypoint clip",
             };
             return Err(format!(
-                "--pred {} is {} but --ref {} is {}: compare two clips or two robot references",
+                "--pred {} is {} but --ref {} is {}: compare two human motions (SMPL-X clips or \
+                 keypoints) or two robot references",
                 pred_path.display(),
                 kind(&pred),
                 ref_path.display(),
@@ -430,16 +473,108 @@ fn motion(args: &MotionArgs) -> Result<(), String> {
     }
 }
 
+/// An SMPL-X clip as keypoints on the metrics' skeleton.
+fn clip_keypoints(
+    clip: &SmplxClip,
+    skeleton: &HumanSkeleton,
+    flag: &str,
+) -> Result<KeypointClip, String> {
+    KeypointClip::from_smplx(clip, skeleton).map_err(|e| format!("{flag}: {e}"))
+}
+
+/// DTW-JPE / DTW-PA-JPE of two keypoint clips: the body (its nine points, aligned at the
+/// shoulders' midpoint), and each hand (21 landmarks aligned at the wrist) over the frames in
+/// which the clip shows it. `converted` names the side that was an SMPL-X clip.
+fn keypoint_report(
+    pred: &KeypointClip,
+    reference: &KeypointClip,
+    converted: Option<&str>,
+) -> Result<Value, String> {
+    let body = |c: &KeypointClip| -> Result<KeypointSeq, String> {
+        let frames: Vec<Vec<[f64; 3]>> = (0..c.frames())
+            .map(|f| {
+                let mut points: Vec<[f64; 3]> = BodyPoint::ALL
+                    .iter()
+                    .map(|&p| c.body_point(f, p).into())
+                    .collect();
+                let l = c.body_point(f, BodyPoint::LeftShoulder);
+                let r = c.body_point(f, BodyPoint::RightShoulder);
+                points.push((0.5 * (l + r)).into());
+                points
+            })
+            .collect();
+        KeypointSeq::from_frames(&frames).map_err(|e| e.to_string())
+    };
+    let hand = |c: &KeypointClip, side: Side| -> Option<KeypointSeq> {
+        let frames: Vec<Vec<[f64; 3]>> = (0..c.frames())
+            .filter_map(|f| c.hand(f, side).map(|h| h.to_vec()))
+            .collect();
+        (frames.len() >= 2)
+            .then(|| KeypointSeq::from_frames(&frames).ok())
+            .flatten()
+    };
+    let mut parts = serde_json::Map::new();
+    let mut skipped = serde_json::Map::new();
+    let names: Vec<&str> = BodyPoint::ALL.iter().map(|p| p.name()).collect();
+    let subset: Vec<usize> = (0..BodyPoint::ALL.len()).collect();
+    let m = jpe_metrics(
+        &body(pred)?,
+        &body(reference)?,
+        BodyPoint::ALL.len(),
+        Some(&subset),
+    )
+    .map_err(|e| format!("body: {e}"))?;
+    parts.insert(
+        "body".into(),
+        json!({"keypoints": names, "alignment_keypoint": "shoulder_centre", "metrics": metrics_json(&m)}),
+    );
+    for (side, name) in [(Side::Left, "left_hand"), (Side::Right, "right_hand")] {
+        match (hand(pred, side), hand(reference, side)) {
+            (Some(p), Some(r)) => {
+                let m = jpe_metrics(&p, &r, 0, None).map_err(|e| format!("{name}: {e}"))?;
+                parts.insert(
+                    name.into(),
+                    json!({
+                        "keypoints": (0..HAND_KEYPOINT_COUNT).map(|k| format!("landmark_{k}")).collect::<Vec<_>>(),
+                        "alignment_keypoint": "landmark_0 (wrist)",
+                        "metrics": metrics_json(&m),
+                    }),
+                );
+            }
+            _ => {
+                skipped.insert(
+                    name.into(),
+                    json!("the hand is present in fewer than 2 frames of one of the clips"),
+                );
+            }
+        }
+    }
+    let clip = |c: &KeypointClip| {
+        json!({
+            "frames": c.frames(),
+            "fps": c.fps,
+            "hand_frames": {"left": c.hand_frames(Side::Left), "right": c.hand_frames(Side::Right)},
+        })
+    };
+    Ok(json!({
+        "kind": "keypoints",
+        "pred": clip(pred),
+        "ref": clip(reference),
+        "skeleton": converted.map(|side| format!(
+            "the {side} SMPL-X clip as keypoints by the built-in adult skeleton's forward kinematics"
+        )),
+        "parts": parts,
+        "skipped": skipped,
+    }))
+}
+
 fn clip_report(
     pred: &SmplxClip,
     reference: &SmplxClip,
-    hands_mean: Option<&Path>,
+    skeleton: &HumanSkeleton,
+    skeleton_text: &str,
     full_body: bool,
 ) -> Result<Value, String> {
-    let mut skeleton = HumanSkeleton::default();
-    if let Some(path) = hands_mean {
-        skeleton = load_hands_mean(path, skeleton)?;
-    }
     let mut options = SmplxKeypointOptions::default();
     options.soke_decoding = !full_body;
     let hands_ok = |c: &SmplxClip| c.flat_hand_mean || skeleton.hands_mean().is_some();
@@ -450,7 +585,7 @@ fn clip_report(
         if part != SmplxPart::Body && !(hands_ok(pred) && hands_ok(reference)) {
             continue;
         }
-        let m = smplx_part_metrics(pred, reference, &skeleton, part, options)
+        let m = smplx_part_metrics(pred, reference, skeleton, part, options)
             .map_err(|e| format!("{}: {e}", part.name()))?;
         if part != SmplxPart::Body {
             hand_costs.push((m.dtw_jpe.accumulated_cost, m.dtw_pa_jpe.accumulated_cost));
@@ -467,7 +602,7 @@ fn clip_report(
     if hand_costs.is_empty() {
         skipped.insert(
             "hands".into(),
-            json!("the hand poses are offsets from the SMPL-X mean hand (flat_hand_mean = false) and no mean was given: pass --hands-mean with hands_meanl/hands_meanr from your SMPL-X model file"),
+            json!("the hand poses are offsets from the SMPL-X mean hand (flat_hand_mean = false) and no mean was given: pass --smplx-model with your SMPL-X model file (or --hands-mean with its hands_meanl/hands_meanr)"),
         );
     }
     let hand_mean = (hand_costs.len() == 2).then(|| {
@@ -481,10 +616,7 @@ fn clip_report(
         "kind": "smplx",
         "pred": clip(pred),
         "ref": clip(reference),
-        "skeleton": format!(
-            "signbot built-in adult skeleton, {:.2} m, for both clips (joints only; clip betas not used)",
-            skeleton.stature().unwrap_or(signbot::motion::skeleton::DEFAULT_STATURE)
-        ),
+        "skeleton": skeleton_text,
         "soke_decoding": options.soke_decoding,
         "parts": parts,
         "hands_mean_of_left_right": hand_mean,

@@ -1,4 +1,5 @@
-//! `signbot retarget`: SMPL-X clips → robot reference files for an embodiment.
+//! `signbot retarget`: human motion (SMPL-X clips, real signers' `.pose` keypoints) → robot
+//! reference files for an embodiment.
 //!
 //! One input (a clip file or a SOKE folder of per-frame pickles) gives one `--out` file, as
 //! always. Several `--motion`, or a folder of clips, is a batch: `--out` is a directory, each
@@ -14,10 +15,12 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use signbot::embodiment::EmbodimentSpec;
-use signbot::motion::io::{read_clip, read_soke_dir, write_reference, NativeFormat};
-use signbot::motion::skeleton::HumanSkeleton;
+use signbot::motion::io::{read_motion, read_soke_dir, write_reference, NativeFormat, SmplxModel};
+use signbot::motion::{HumanMotion, KeypointClip, RobotReference};
 use signbot::retarget::body::{BodyRetargetOptions, RootMode};
+use signbot::retarget::keypoints::{retarget_keypoints, ErrorStats, KeypointRetargetOptions};
 use signbot::retarget::retarget_clip_full;
+use signbot::side::Side;
 
 use crate::embodiment_cmd;
 
@@ -54,7 +57,10 @@ pub(crate) struct RetargetArgs {
     /// Let the root follow the human pelvis (default: a fixed stance, as SignBot).
     #[arg(long)]
     pub(crate) follow_root: bool,
-    /// Retarget the body only (needed for clips whose hands are relative to the mean hand).
+    #[command(flatten)]
+    pub(crate) smplx_model: crate::run_cmd::SmplxModelArg,
+    /// Retarget the body only (for clips whose hands are relative to the mean hand when no
+    /// --smplx-model is given).
     #[arg(long)]
     pub(crate) no_hands: bool,
     /// Skip the IK refinement (pure rotation transfer; faster, less accurate).
@@ -65,8 +71,8 @@ pub(crate) struct RetargetArgs {
     pub(crate) json: bool,
 }
 
-/// The extensions of the files a batch folder contributes (what [`read_clip`] reads).
-const CLIP_EXTENSIONS: &[&str] = &["npz", "pkl", "json", "sbm"];
+/// The extensions of the files a batch folder contributes (what [`read_motion`] reads).
+const CLIP_EXTENSIONS: &[&str] = &["npz", "pkl", "json", "sbm", "pose"];
 
 /// A key every SOKE frame pickle holds (and a SignAvatars clip does not).
 const SOKE_KEY: &[u8] = b"smplx_root_pose";
@@ -197,7 +203,7 @@ fn plan(motions: &[PathBuf]) -> Result<(Vec<Source>, bool), String> {
 /// How every clip is retargeted.
 struct Retargeting<'a> {
     spec: &'a EmbodimentSpec,
-    skeleton: HumanSkeleton,
+    model: Option<SmplxModel>,
     options: BodyRetargetOptions,
     want_hands: bool,
     soke_fps: Option<f64>,
@@ -235,39 +241,25 @@ impl Retargeting<'_> {
                         dir.display()
                     )
                 })?;
-                read_soke_dir(dir, fps)
+                read_soke_dir(dir, fps).map_err(|e| e.to_string())?
             }
-            Source::File(path) => read_clip(path),
+            Source::File(path) => match read_motion(path).map_err(|e| e.to_string())? {
+                HumanMotion::Smplx(clip) => clip,
+                HumanMotion::Keypoints(keypoints) => {
+                    return self.one_keypoints(&keypoints, motion, out, format)
+                }
+            },
+        };
+        let skeleton = crate::run_cmd::skeleton_for(self.model.as_ref(), &clip)?;
+        if self.want_hands && !clip.flat_hand_mean && skeleton.hands_mean().is_none() {
+            return Err(crate::run_cmd::mean_hand_advice(motion));
         }
-        .map_err(|e| e.to_string())?;
-        if self.want_hands && !clip.flat_hand_mean {
-            return Err(format!(
-                "the hand poses of {} are relative to the SMPL-X mean hand (flat_hand_mean = false), and the built-in skeleton carries no mean hand; pass --no-hands to retarget the body only",
-                motion.display()
-            ));
-        }
-        let (reference, report) = retarget_clip_full(
-            self.spec,
-            &self.skeleton,
-            &clip,
-            &self.options,
-            self.want_hands,
-        )
-        .map_err(|e| format!("{}: {e}", motion.display()))?;
+        let (reference, report) =
+            retarget_clip_full(self.spec, &skeleton, &clip, &self.options, self.want_hands)
+                .map_err(|e| format!("{}: {e}", motion.display()))?;
         write_reference(out, &reference, format).map_err(|e| e.to_string())?;
-        let summary = json!({
-            "embodiment": self.spec.name(),
-            "motion": motion.display().to_string(),
-            "out": out.display().to_string(),
-            "format": format_name(format),
-            "clip_frames": clip.frames(),
-            "clip_fps": clip.fps,
-            "frames": reference.frames(),
-            "fps": reference.fps,
-            "dof": reference.dof(),
-            "hands": self.want_hands,
-            "report": format!("{report:?}"),
-        });
+        let mut summary = self.summary(motion, out, format, (clip.frames(), clip.fps), &reference);
+        summary["report"] = json!(format!("{report:?}"));
         let line = format!(
             "wrote {} ({} frames at {} Hz, {} DoF{}) from {} ({} frames at {} fps)",
             out.display(),
@@ -282,6 +274,75 @@ impl Retargeting<'_> {
             motion.display(),
             clip.frames(),
             clip.fps
+        );
+        Ok(Written { summary, line })
+    }
+
+    /// The JSON summary of one written reference (what both motion kinds report).
+    fn summary(
+        &self,
+        motion: &Path,
+        out: &Path,
+        format: NativeFormat,
+        (clip_frames, clip_fps): (usize, f64),
+        reference: &RobotReference,
+    ) -> Value {
+        json!({
+            "embodiment": self.spec.name(),
+            "motion": motion.display().to_string(),
+            "out": out.display().to_string(),
+            "format": format_name(format),
+            "clip_frames": clip_frames,
+            "clip_fps": clip_fps,
+            "frames": reference.frames(),
+            "fps": reference.fps,
+            "dof": reference.dof(),
+            "hands": self.want_hands,
+        })
+    }
+
+    /// A real signer's keypoints (a `.pose` file): the arms by IK on the body keypoints, the
+    /// hands by the vector method on their landmarks, with the errors that say how well.
+    fn one_keypoints(
+        &self,
+        clip: &KeypointClip,
+        motion: &Path,
+        out: &Path,
+        format: NativeFormat,
+    ) -> Result<Written, String> {
+        let mut options = KeypointRetargetOptions::default();
+        options.hands = self.want_hands;
+        options.ik = self.options.ik;
+        let (reference, report) = retarget_keypoints(self.spec, clip, &options)
+            .map_err(|e| format!("{}: {e}", motion.display()))?;
+        write_reference(out, &reference, format).map_err(|e| e.to_string())?;
+        let stats = |s: Option<ErrorStats>| {
+            s.map_or(Value::Null, |s| json!({ "mean": s.mean, "max": s.max }))
+        };
+        let mut summary = self.summary(motion, out, format, (clip.frames(), clip.fps), &reference);
+        summary["motion_kind"] = json!("keypoints");
+        summary["hand_error_mm"] = stats(report.hand_error_mm);
+        summary["arm_error_mm"] = stats(report.arm_error_mm);
+        summary["hand_frames_held"] = json!({
+            "left": report.held_frames(Side::Left),
+            "right": report.held_frames(Side::Right),
+        });
+        let error = |name: &str, s: Option<ErrorStats>| {
+            s.map_or(String::new(), |s| {
+                format!(", {name} error {:.1} mm mean / {:.1} mm max", s.mean, s.max)
+            })
+        };
+        let line = format!(
+            "wrote {} ({} frames at {} Hz, {} DoF) from the keypoints of {} ({} frames at {} fps){}{}",
+            out.display(),
+            reference.frames(),
+            reference.fps,
+            reference.dof(),
+            motion.display(),
+            clip.frames(),
+            clip.fps,
+            error("hand", report.hand_error_mm),
+            error("arm", report.arm_error_mm),
         );
         Ok(Written { summary, line })
     }
@@ -303,7 +364,7 @@ pub(crate) fn run(args: &RetargetArgs, plugins: &[PathBuf]) -> Result<(), String
     }
     let job = Retargeting {
         spec: &spec,
-        skeleton: HumanSkeleton::default(),
+        model: args.smplx_model.load()?,
         options,
         want_hands: !args.no_hands && !spec.hand_retarget().is_empty(),
         soke_fps: args.soke_fps,

@@ -9,9 +9,12 @@ use signbot::control::{
     AnkleBalance, DecoupledController, LowerBodyController, PdStand, ReferenceSampler, WholeBodyPd,
 };
 use signbot::embodiment::{EmbodimentSpec, LowerBodyKind};
-use signbot::motion::io::{read_clip, read_reference};
-use signbot::motion::RobotReference;
-use signbot::retarget::retarget_clip;
+use signbot::motion::io::{read_motion, read_reference, read_smplx_model, SmplxModel};
+use signbot::motion::skeleton::HumanSkeleton;
+use signbot::motion::{HumanMotion, RobotReference, SmplxClip};
+use signbot::retarget::body::BodyRetargetOptions;
+use signbot::retarget::keypoints::{retarget_keypoints, KeypointRetargetOptions};
+use signbot::retarget::{retarget_clip, retarget_clip_full};
 use signbot::sim::WorldSpec;
 use signbot_ppo::lower_body::{
     find_policy, has_lower_body, policy_search_path, LOWER_BODY_FILE, POLICY_PATH_ENV,
@@ -45,6 +48,8 @@ pub(crate) struct RunArgs {
     /// A robot reference (from `signbot retarget`) or a human SMPL-X clip (retargeted first).
     #[arg(long, value_name = "PATH")]
     pub(crate) motion: PathBuf,
+    #[command(flatten)]
+    pub(crate) smplx_model: SmplxModelArg,
     /// Lower-body controller (default: by embodiment — ppo for legged robots with a shipped
     /// policy, mpc for wheeled ones, pd-stand otherwise).
     #[arg(long, value_enum)]
@@ -95,6 +100,7 @@ pub(crate) struct RunArgs {
 pub(crate) fn load_reference(
     spec: &EmbodimentSpec,
     motion: &Path,
+    model: Option<&SmplxModel>,
 ) -> Result<(RobotReference, bool), String> {
     use signbot::motion::io::{detect, MotionError};
     // A robot reference by its format tag (JSON or binary); anything else is a clip to retarget.
@@ -107,16 +113,88 @@ pub(crate) fn load_reference(
             .map(|r| (r, false))
             .map_err(|e| e.to_string());
     }
-    let clip = read_clip(motion).map_err(|e| e.to_string())?;
-    let reference =
-        retarget_clip(spec, &clip).map_err(|e| format!("retargeting {}: {e}", motion.display()))?;
+    let human = read_motion(motion).map_err(|e| e.to_string())?;
+    let reference = match (&human, model) {
+        // With a model: its shape and mean hands, the hands whenever the clip has them.
+        (HumanMotion::Smplx(clip), Some(model)) => {
+            let skeleton = skeleton_for(Some(model), clip)?;
+            retarget_clip_full(spec, &skeleton, clip, &BodyRetargetOptions::default(), true)
+                .map(|(reference, _report)| reference)
+                .map_err(|e| e.to_string())
+        }
+        _ => retarget_motion(spec, &human),
+    }
+    .map_err(|e| format!("retargeting {}: {e}", motion.display()))?;
     Ok((reference, true))
+}
+
+/// `--smplx-model` of the commands that read SMPL-X clips (`retarget`, `run`, `metrics motion`).
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct SmplxModelArg {
+    /// An SMPL-X model file (`SMPLX_NEUTRAL.npz` etc., as downloaded from smpl-x.is.tue.mpg.de):
+    /// its body shape (with the clip's betas) and mean hand poses, so that clips whose hand
+    /// poses are offsets from the mean hand (SignAvatars, SOKE) get their hands.
+    #[arg(long = "smplx-model", value_name = "NPZ")]
+    pub(crate) path: Option<PathBuf>,
+}
+
+impl SmplxModelArg {
+    /// The model, read once.
+    pub(crate) fn load(&self) -> Result<Option<SmplxModel>, String> {
+        self.path
+            .as_deref()
+            .map(|p| read_smplx_model(p).map_err(|e| format!("--smplx-model {e}")))
+            .transpose()
+    }
+}
+
+/// The skeleton a clip is evaluated on: the model's, shaped by the clip's betas (as many as
+/// the model has components), with its mean hands; else the built-in adult skeleton.
+pub(crate) fn skeleton_for(
+    model: Option<&SmplxModel>,
+    clip: &SmplxClip,
+) -> Result<HumanSkeleton, String> {
+    match model {
+        None => Ok(HumanSkeleton::default()),
+        Some(m) => {
+            let n = clip.betas.len().min(m.shape_components());
+            m.skeleton(&clip.betas[..n])
+                .map_err(|e| format!("--smplx-model {}: {e}", m.file().display()))
+        }
+    }
+}
+
+/// The advice for a mean-relative clip without a mean hand.
+pub(crate) fn mean_hand_advice(motion: &Path) -> String {
+    format!(
+        "the hand poses of {} are relative to the SMPL-X mean hand (flat_hand_mean = false), and \
+         the built-in skeleton carries no mean hand; pass --smplx-model with your SMPL-X model \
+         file (SMPLX_NEUTRAL.npz) for the hands, or --no-hands to retarget the body only",
+        motion.display()
+    )
+}
+
+/// Human motion retargeted with the defaults: an SMPL-X clip by the body and hand retargeters,
+/// a real signer's keypoints by IK on the arm keypoints and the vector method on the hands.
+pub(crate) fn retarget_motion(
+    spec: &EmbodimentSpec,
+    motion: &HumanMotion,
+) -> Result<RobotReference, String> {
+    match motion {
+        HumanMotion::Smplx(clip) => retarget_clip(spec, clip).map_err(|e| e.to_string()),
+        HumanMotion::Keypoints(keypoints) => {
+            retarget_keypoints(spec, keypoints, &KeypointRetargetOptions::default())
+                .map(|(reference, _report)| reference)
+                .map_err(|e| e.to_string())
+        }
+    }
 }
 
 pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
-    let (reference, retargeted) = load_reference(&spec, &args.motion)?;
+    let model = args.smplx_model.load()?;
+    let (reference, retargeted) = load_reference(&spec, &args.motion, model.as_ref())?;
     let sampler = ReferenceSampler::for_embodiment(reference, &spec)
         .map_err(|e| format!("{}: {e}", args.motion.display()))?;
     let lower = lower_body(args.lower, &spec, args.policy.given())?;

@@ -530,7 +530,7 @@ fn motion_of_robot_references_and_its_errors() {
             "--ref",
             &path("a.json"),
         ]),
-        "compare two clips or two robot references",
+        "or two robot references",
     );
     fs::remove_dir_all(&dir).unwrap();
 }

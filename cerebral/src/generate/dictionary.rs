@@ -34,6 +34,7 @@ use signbot::cerebral::{CerebralError, Generator};
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::SmplxClip;
 
+use super::csv::split_fields;
 use super::{candidates, spelled_word, SignBank};
 use crate::error::Error;
 use crate::gloss::gloss;
@@ -85,26 +86,6 @@ pub struct DictionaryGenerator {
     cache: HashMap<usize, SmplxClip>,
 }
 
-fn split_csv(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur).trim().to_owned()),
-            _ => cur.push(c),
-        }
-    }
-    out.push(cur.trim().to_owned());
-    out
-}
-
 impl DictionaryGenerator {
     /// The default index file name.
     pub const INDEX_FILE: &'static str = "index.csv";
@@ -142,7 +123,12 @@ impl DictionaryGenerator {
             if trimmed.is_empty() || trimmed.starts_with('#') {
                 continue;
             }
-            let fields = split_csv(trimmed);
+            // An unterminated quote ends the line (the field runs to its end), as before.
+            let fields: Vec<String> = split_fields(trimmed)
+                .0
+                .into_iter()
+                .map(|f| f.trim().to_owned())
+                .collect();
             if first {
                 first = false;
                 let lower: Vec<String> = fields.iter().map(|f| f.to_lowercase()).collect();

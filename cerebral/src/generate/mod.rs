@@ -31,7 +31,9 @@
 //! the letters are stitched with the full pipeline, and the spelled word then enters the
 //! sentence as one sign (not capped again).
 
+mod csv;
 mod dictionary;
+pub mod pose_dictionary;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};

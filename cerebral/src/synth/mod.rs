@@ -167,13 +167,6 @@ fn other(side: Side) -> Side {
     }
 }
 
-fn side_index(side: Side) -> usize {
-    match side {
-        Side::Left => 0,
-        Side::Right => 1,
-    }
-}
-
 /// +1 for the right hand, −1 for the left (supination sign about the pointing direction).
 fn sigma(side: Side) -> f64 {
     match side {
@@ -231,7 +224,7 @@ impl Synthesizer {
             };
             state.write(side, &mut rest);
             if let Some(lax) = hands.get("lax") {
-                write_hand(&mut rest, side, &lax[side_index(side)]);
+                write_hand(&mut rest, side, &lax[side.index()]);
             }
         }
         Ok(Self {
@@ -278,7 +271,7 @@ impl Synthesizer {
 
     /// The 45 hand values of a handshape on one side.
     pub fn handshape(&self, name: &str, side: Side) -> Option<&HandPose> {
-        self.hands.get(name).map(|h| &h[side_index(side)])
+        self.hands.get(name).map(|h| &h[side.index()])
     }
 
     fn hand(&self, name: &str, side: Side) -> HandPose {

@@ -20,6 +20,12 @@
 //!    word, which ends after a letter (not its first) held about twice as long (the ×2 stretch
 //!    of a word's last letter).
 //!
+//! **Keypoint clips** (real signers through a pose estimator, robots through their
+//! `signbot::embodiment::signer` view) are read by the same recogniser on features of their
+//! landmarks ([`keypoints`]: the same layout, without the SMPL-X joint rotations), against the
+//! same templates turned into keypoints by forward kinematics ([`KeypointClip::from_smplx`]).
+//! [`LexiconTranslator::read`] gives the text with the glosses and a confidence.
+//!
 //! A slot for learned translators (the paper's Uni-Sign) is the same trait.
 //!
 //! # Example
@@ -37,10 +43,13 @@
 //! assert_eq!(translator.translate(&clip).unwrap(), "hello where do you want milk");
 //! ```
 
+pub mod keypoints;
+
 use std::sync::Arc;
 
 use nalgebra::Vector3;
 use signbot::cerebral::{CerebralError, Translator};
+use signbot::motion::keypoints::KeypointClip;
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::SmplxClip;
 use signbot::side::Side;
@@ -154,6 +163,10 @@ fn dist(a: &[f64; FEATURES], b: &[f64; FEATURES]) -> f64 {
 struct Template {
     /// What it prints (a word, or letters).
     output: String,
+    /// The lexicon's gloss (a letter's doubled variant: the gloss twice).
+    gloss: String,
+    /// The keypoint features of the same frames ([`keypoints::keypoint_features`]).
+    keypoint_frames: Vec<[f64; FEATURES]>,
     /// Letter(s) of the manual alphabet.
     letter: bool,
     /// Extra penalty (doubled letters: half a sign more).
@@ -174,6 +187,10 @@ pub struct TranslateOptions {
     pub stay_penalty: f64,
     /// Fraction of a template that may be cut at either end.
     pub cut: f64,
+    /// Read the manual alphabet only (fingerspelling: the lexicon's letters, no lexical signs).
+    /// Letters and lexical signs share handshapes (ASL's W and 6, V and 2), which a hold alone
+    /// cannot tell apart; a reader who knows the signer is spelling reads letters.
+    pub fingerspelling_only: bool,
 }
 
 impl Default for TranslateOptions {
@@ -184,6 +201,7 @@ impl Default for TranslateOptions {
             sign_penalty: 3.0,
             stay_penalty: 0.05,
             cut: 0.4,
+            fingerspelling_only: false,
         }
     }
 }
@@ -193,12 +211,26 @@ impl Default for TranslateOptions {
 pub struct Recognised {
     /// What it prints.
     pub output: String,
+    /// The lexicon's gloss.
+    pub gloss: String,
     /// Whether it is fingerspelling.
     pub letter: bool,
     /// Frames `[start, end)` it covers.
     pub frames: (usize, usize),
     /// Its matching cost per frame.
     pub cost: f64,
+}
+
+/// What [`LexiconTranslator::read`] reads in a keypoint clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    /// The text (as [`Translator::translate_keypoints`] returns it).
+    pub text: String,
+    /// The lexicon glosses recognised, in order (a doubled letter: its gloss twice).
+    pub glosses: Vec<String>,
+    /// In \[0, 1\]: the weakest recognised sign's `1 − cost / filler_cost` (its mean distance to
+    /// its template against the cost of a transition frame); 0 when nothing is recognised.
+    pub confidence: f64,
 }
 
 /// Sign motion → text by matching the lexicon's signs. See the [module docs](self).
@@ -222,11 +254,19 @@ impl LexiconTranslator {
         let signs: Vec<_> = bank.lexicon().signs().to_vec();
         for sign in &signs {
             let letter = sign.kind == SignKind::Letter;
-            let mut variants = vec![(bank.sign(&sign.gloss)?, sign.words[0].clone())];
+            let mut variants = vec![(
+                bank.sign(&sign.gloss)?,
+                sign.words[0].clone(),
+                sign.gloss.clone(),
+            )];
             if letter {
-                variants.push((bank.doubled(&sign.gloss)?, sign.words[0].repeat(2)));
+                variants.push((
+                    bank.doubled(&sign.gloss)?,
+                    sign.words[0].repeat(2),
+                    format!("{} {}", sign.gloss, sign.gloss),
+                ));
             }
-            for (c, output) in variants {
+            for (c, output, gloss) in variants {
                 let span = slice(&c.clip, c.span.0, c.span.1);
                 let span = match stitch.max_sign_seconds {
                     Some(m) => cap_duration(&span, m),
@@ -240,8 +280,18 @@ impl LexiconTranslator {
                 } else {
                     0.0
                 };
+                let seen = KeypointClip::from_smplx(&span, synth.skeleton()).map_err(|e| {
+                    Error::InvalidClip {
+                        detail: e.to_string(),
+                    }
+                })?;
                 templates.push(Template {
                     output,
+                    gloss,
+                    keypoint_frames: keypoints::held_template(
+                        keypoints::keypoint_features(&seen).0,
+                        letter,
+                    ),
                     letter,
                     penalty,
                     frames: features(&span, synth.skeleton(), dominant)?,
@@ -292,6 +342,23 @@ impl LexiconTranslator {
 
     /// Hold frames: smoothed hand speed below a threshold (dominant wrist and fingertips).
     pub fn holds(&self, feats: &[[f64; FEATURES]], fps: f64) -> Vec<bool> {
+        holds(feats, fps, HOLD_SPEED)
+    }
+}
+
+/// How much more a transition frame costs when reading keypoints ([`LexiconTranslator::read`]).
+const KEYPOINT_FILLER_FACTOR: f64 = 1.5;
+
+/// The hold speed of SMPL-X features (weighted units per second).
+const HOLD_SPEED: f64 = 2.0;
+/// The same for keypoint features, whose location and fingertip weights are about 2.75 times
+/// smaller (1.0 against 3.0 and 2.5).
+const KEYPOINT_HOLD_SPEED: f64 = HOLD_SPEED / 2.75;
+
+/// Hold frames of weighted features: smoothed speed of the dominant wrist and fingertips below
+/// `threshold`.
+fn holds(feats: &[[f64; FEATURES]], fps: f64, threshold: f64) -> Vec<bool> {
+    {
         let n = feats.len();
         let mut speed = vec![0.0; n];
         for f in 1..n {
@@ -315,28 +382,113 @@ impl LexiconTranslator {
                 speed[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64
             })
             .collect();
-        smooth.iter().map(|&s| s < 2.0).collect()
+        smooth.iter().map(|&s| s < threshold).collect()
     }
+}
 
+impl LexiconTranslator {
     /// Recognises the signs of a clip (see the module docs).
     pub fn recognise(&self, clip: &SmplxClip) -> Result<Vec<Recognised>, Error> {
         let synth = self.bank.synthesizer();
         let feats = features(clip, synth.skeleton(), synth.options().dominant)?;
         let rest = self.rest(clip)?;
         let holds = self.holds(&feats, clip.fps);
+        Ok(self.recognise_frames(&feats, &rest, &holds, false))
+    }
+
+    /// Recognises the signs of a keypoint clip (see the module docs): its landmark features
+    /// against the templates' own.
+    pub fn recognise_keypoints(&self, clip: &KeypointClip) -> Result<Vec<Recognised>, Error> {
+        clip.validate().map_err(|e| Error::InvalidClip {
+            detail: e.to_string(),
+        })?;
+        let (feats, dominant) = keypoints::keypoint_features(clip);
+        let rest = keypoints::rest_frames(clip, dominant);
+        let holds = holds(&feats, clip.fps, KEYPOINT_HOLD_SPEED);
+        Ok(self.recognise_frames(&feats, &rest, &holds, true))
+    }
+
+    /// What a keypoint clip signs: the text, the glosses recognised, and a confidence.
+    pub fn read(&self, clip: &KeypointClip) -> Result<Reading, Error> {
+        let signs = self.recognise_keypoints(clip)?;
+        // A person spells at their own pace: an ordinary letter is as long as this clip's
+        // letters are (their median), not as long as the synthesizer's.
+        let mut letters: Vec<f64> = signs
+            .iter()
+            .filter(|s| s.letter && s.output.chars().count() == 1)
+            .map(|s| (s.frames.1 - s.frames.0) as f64)
+            .collect();
+        letters.sort_by(f64::total_cmp);
+        let letter_len = if letters.len() >= 2 {
+            letters[(letters.len() - 1) / 2]
+        } else {
+            self.letter_len * clip.fps / self.bank.synthesizer().options().fps
+        };
+        let text = self.text_with_letter_length(&signs, letter_len);
+        let glosses = signs.iter().map(|s| s.gloss.clone()).collect();
+        // A sign matched no better than a transition frame (the filler's cost) is no evidence;
+        // one matched exactly is full evidence. The reading is as sure as its weakest sign.
+        let confidence = signs
+            .iter()
+            .map(|s| {
+                (1.0 - s.cost / (self.options.filler_cost * KEYPOINT_FILLER_FACTOR)).clamp(0.0, 1.0)
+            })
+            .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
+            .unwrap_or(0.0);
+        Ok(Reading {
+            text,
+            glosses,
+            confidence,
+        })
+    }
+
+    /// The connected-sign DTW over per-frame features (SMPL-X or keypoint templates).
+    fn recognise_frames(
+        &self,
+        feats: &[[f64; FEATURES]],
+        rest: &[bool],
+        holds: &[bool],
+        keypoint: bool,
+    ) -> Vec<Recognised> {
+        fn frames_of(t: &Template, keypoint: bool) -> &[[f64; FEATURES]] {
+            if keypoint {
+                &t.keypoint_frames
+            } else {
+                &t.frames
+            }
+        }
+        let dist = |a: &[f64; FEATURES], b: &[f64; FEATURES]| {
+            if keypoint {
+                keypoints::distance(a, b)
+            } else {
+                dist(a, b)
+            }
+        };
         let n = feats.len();
         let o = &self.options;
+        // A real signer's frames are farther from any synthesized template than synthesized
+        // frames are (estimator noise, a person's own way of forming a handshape): a transition
+        // frame costs that much more before a sign is preferred to it.
+        let filler_cost = if keypoint {
+            o.filler_cost * KEYPOINT_FILLER_FACTOR
+        } else {
+            o.filler_cost
+        };
         // State layout: per template, its frames.
         let offsets: Vec<usize> = self
             .templates
             .iter()
             .scan(0, |acc, t| {
                 let s = *acc;
-                *acc += t.frames.len();
+                *acc += frames_of(t, keypoint).len();
                 Some(s)
             })
             .collect();
-        let states: usize = self.templates.iter().map(|t| t.frames.len()).sum();
+        let states: usize = self
+            .templates
+            .iter()
+            .map(|t| frames_of(t, keypoint).len())
+            .sum();
         const INF: f64 = f64::INFINITY;
         let mut d = vec![INF; states];
         let mut next = vec![INF; states];
@@ -349,16 +501,19 @@ impl LexiconTranslator {
         let mut filler_from: Vec<Option<(usize, usize)>> = vec![None; n + 1];
         filler[0] = 0.0;
         for f in 0..n {
-            let frame_cost = if rest[f] { o.rest_cost } else { o.filler_cost };
+            let frame_cost = if rest[f] { o.rest_cost } else { filler_cost };
             // Filler stays.
             let stay = filler[f] + frame_cost;
             // Templates advance.
             for (ti, t) in self.templates.iter().enumerate() {
-                let len = t.frames.len();
+                if o.fingerspelling_only && !t.letter {
+                    continue;
+                }
+                let len = frames_of(t, keypoint).len();
                 let base = offsets[ti];
                 let max_entry = ((o.cut * len as f64).floor() as usize).min(len - 1);
                 for k in 0..len {
-                    let c = dist(&feats[f], &t.frames[k]);
+                    let c = dist(&feats[f], &frames_of(t, keypoint)[k]);
                     let mut best = INF;
                     let mut from = 0;
                     let cand = [
@@ -399,7 +554,10 @@ impl LexiconTranslator {
                 o.sign_penalty
             };
             for (ti, t) in self.templates.iter().enumerate() {
-                let len = t.frames.len();
+                if o.fingerspelling_only && !t.letter {
+                    continue;
+                }
+                let len = frames_of(t, keypoint).len();
                 let min_exit = ((1.0 - o.cut) * len as f64).ceil() as usize;
                 for k in min_exit.saturating_sub(1)..len {
                     let v = d[offsets[ti] + k] + penalty + t.penalty * o.sign_penalty;
@@ -422,6 +580,7 @@ impl LexiconTranslator {
                     let t = &self.templates[ti];
                     out.push(Recognised {
                         output: t.output.clone(),
+                        gloss: t.gloss.clone(),
                         letter: t.letter,
                         frames: (start, f),
                         cost: 0.0,
@@ -439,21 +598,26 @@ impl LexiconTranslator {
                 .find(|t| t.output == r.output)
                 .expect("a template");
             // Mean distance to the template, for reporting.
-            let m = t.frames.len();
+            let m = frames_of(t, keypoint).len();
             r.cost = (a..b)
                 .map(|f| {
                     let k = ((f - a) * m / (b - a).max(1)).min(m - 1);
-                    dist(&feats[f], &t.frames[k])
+                    dist(&feats[f], &frames_of(t, keypoint)[k])
                 })
                 .sum::<f64>()
                 / (b - a).max(1) as f64;
         }
-        Ok(out)
+        out
     }
 
     /// Recognised signs → text: letters joined into words; a word ends after a letter held
     /// about twice as long as a letter is.
     pub fn text(&self, signs: &[Recognised]) -> String {
+        self.text_with_letter_length(signs, self.letter_len)
+    }
+
+    /// [`Self::text`] with the length \[frames\] of an ordinary letter.
+    fn text_with_letter_length(&self, signs: &[Recognised], letter_len: f64) -> String {
         let mut words: Vec<String> = Vec::new();
         let mut spelling: Option<String> = None;
         for s in signs {
@@ -464,7 +628,7 @@ impl LexiconTranslator {
                 let held = (s.frames.1 - s.frames.0) as f64;
                 // A word's first letter is held long too (see the generator); only a later one
                 // ends the word.
-                if !first && held >= 1.6 * self.letter_len {
+                if !first && held >= 1.6 * letter_len {
                     words.push(spelling.take().expect("spelling"));
                 }
             } else {
@@ -485,5 +649,9 @@ impl Translator for LexiconTranslator {
     fn translate(&mut self, clip: &SmplxClip) -> Result<String, CerebralError> {
         let signs = self.recognise(clip)?;
         Ok(self.text(&signs))
+    }
+
+    fn translate_keypoints(&mut self, clip: &KeypointClip) -> Result<String, CerebralError> {
+        Ok(self.read(clip)?.text)
     }
 }

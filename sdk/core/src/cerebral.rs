@@ -6,7 +6,7 @@
 
 use std::fmt;
 
-use crate::motion::SmplxClip;
+use crate::motion::{HumanMotion, KeypointClip, SmplxClip};
 
 /// A failure in a cerebral component.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -65,10 +65,27 @@ pub trait Responder: Send + fmt::Debug {
     fn respond(&mut self, conversation: &[Utterance]) -> Result<String, CerebralError>;
 }
 
-/// SMPL-X sign motion → text.
+/// Sign motion → text.
 pub trait Translator: Send + fmt::Debug {
-    /// What `clip` signs.
+    /// What an SMPL-X clip signs.
     fn translate(&mut self, clip: &SmplxClip) -> Result<String, CerebralError>;
+
+    /// What a keypoint clip (a real signer seen by a pose estimator) signs. The default refuses:
+    /// a translator that reads only SMPL-X says so instead of guessing.
+    fn translate_keypoints(&mut self, clip: &KeypointClip) -> Result<String, CerebralError> {
+        let _ = clip;
+        Err(CerebralError::Unsupported {
+            detail: "this translator reads SMPL-X clips only, not keypoint clips".into(),
+        })
+    }
+
+    /// What either kind of motion signs ([`Self::translate`] or [`Self::translate_keypoints`]).
+    fn translate_motion(&mut self, motion: &HumanMotion) -> Result<String, CerebralError> {
+        match motion {
+            HumanMotion::Smplx(clip) => self.translate(clip),
+            HumanMotion::Keypoints(clip) => self.translate_keypoints(clip),
+        }
+    }
 }
 
 /// A complete cerebral stack: the three parts together, as a plugin provides them.
@@ -98,6 +115,12 @@ pub struct EchoTranslator;
 
 impl Translator for EchoTranslator {
     fn translate(&mut self, clip: &SmplxClip) -> Result<String, CerebralError> {
+        clip.text.clone().ok_or_else(|| CerebralError::Unsupported {
+            detail: "the clip has no text label and EchoTranslator cannot read signs".into(),
+        })
+    }
+
+    fn translate_keypoints(&mut self, clip: &KeypointClip) -> Result<String, CerebralError> {
         clip.text.clone().ok_or_else(|| CerebralError::Unsupported {
             detail: "the clip has no text label and EchoTranslator cannot read signs".into(),
         })

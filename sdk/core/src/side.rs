@@ -12,3 +12,13 @@ pub enum Side {
     /// Right.
     Right,
 }
+
+impl Side {
+    /// The side's slot in a `[left, right]` pair.
+    pub fn index(self) -> usize {
+        match self {
+            Side::Left => 0,
+            Side::Right => 1,
+        }
+    }
+}

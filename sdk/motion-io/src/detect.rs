@@ -9,7 +9,7 @@ use super::native::{
     self, clip_from_bytes, NativeFormat, BINARY_MAGIC, CLIP_FORMAT, REFERENCE_FORMAT,
 };
 use super::{json, pose, read_bytes, MotionError};
-use signbot_core::motion::SmplxClip;
+use signbot_core::motion::{HumanMotion, SmplxClip};
 
 /// What a motion file holds, as [`detect`] tells it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -109,6 +109,42 @@ pub fn read_clip(path: impl AsRef<Path>) -> Result<SmplxClip, MotionError> {
         Some(MotionFileKind::Npz) => super::amass_npz_from_bytes(&bytes, path),
         Some(MotionFileKind::Pickle) => super::signavatars_from_bytes(&bytes, path),
         _ => clip_from_bytes(&bytes, path),
+    }
+}
+
+/// Reads human motion of any kind signbot reads: a `.pose` keypoint file as keypoints
+/// ([`super::read_keypoint_clip`]), every other clip as SMPL-X ([`read_clip`]). A robot
+/// reference is refused with a message that says so.
+pub fn read_motion(path: impl AsRef<Path>) -> Result<HumanMotion, MotionError> {
+    let path = path.as_ref();
+    let bytes = read_bytes(path)?;
+    if let [a, b, c, d, ..] = *bytes {
+        if pose::known_version(f32::from_le_bytes([a, b, c, d])).is_some()
+            && dataset_container(&bytes).is_none()
+        {
+            let keypoints = super::PoseKeypoints::from_bytes(&bytes, path)?;
+            let (clip, _repairs) =
+                keypoints.to_keypoint_clip(&super::KeypointOptions::default(), path)?;
+            return Ok(HumanMotion::Keypoints(clip));
+        }
+    }
+    match dataset_container(&bytes) {
+        Some(MotionFileKind::Npz) => {
+            super::amass_npz_from_bytes(&bytes, path).map(HumanMotion::Smplx)
+        }
+        Some(MotionFileKind::Pickle) => {
+            super::signavatars_from_bytes(&bytes, path).map(HumanMotion::Smplx)
+        }
+        _ => {
+            if let Ok(MotionFileKind::Reference(_)) = detect_from_bytes(&bytes, path) {
+                return Err(MotionError::unsupported(
+                    path,
+                    "motion",
+                    "this is a robot reference (retargeted motion), not human motion",
+                ));
+            }
+            clip_from_bytes(&bytes, path).map(HumanMotion::Smplx)
+        }
     }
 }
 

@@ -5,9 +5,11 @@
 //! | AMASS-style `.npz` (SMPL-X `poses` (T, 165), SMPL+H (T, 156), or the split keys) | [`read_amass_npz`] | [`SmplxClip`], `flat_hand_mean = true` |
 //! | SignAvatars `.pkl` (joblib/pickle, `smplx` (T, 182)), 24 fps | [`read_signavatars_pkl`] | [`SmplxClip`], `flat_hand_mean = false` |
 //! | SOKE per-frame pickle folder (fps from the caller) | [`read_soke_dir`], [`read_soke_frames`] | [`SmplxClip`], `flat_hand_mean = false` |
-//! | pose-format `.pose` v0.1 / v0.2 | [`PoseKeypoints::read`] | [`PoseKeypoints`] |
+//! | pose-format `.pose` v0.1 / v0.2 | [`PoseKeypoints::read`], [`read_keypoint_clip`] | [`PoseKeypoints`], [`KeypointClip`] (MediaPipe holistic or OpenPose layout, in the signer frame) |
+//! | SMPL-X model `SMPLX_*.npz` (joints, shape blend shapes, mean hands) | [`read_smplx_model`] | [`SmplxModel`] → a shaped `HumanSkeleton` with the mean hands |
 //! | signbot JSON / binary | [`read_clip`], [`read_reference`] | [`SmplxClip`], [`RobotReference`] |
 //!
+//! [`read_motion`] reads any of them as a [`HumanMotion`] (SMPL-X or keypoints).
 //! [`detect`] tells which of these a file is, from its content (signbot's files by their
 //! `format` tag, the datasets by their containers).
 //!
@@ -26,6 +28,8 @@
 //! name the source in errors.
 //!
 //! [`SmplxClip`]: signbot_core::motion::SmplxClip
+//! [`KeypointClip`]: signbot_core::motion::KeypointClip
+//! [`HumanMotion`]: signbot_core::motion::HumanMotion
 //! [`RobotReference`]: signbot_core::motion::RobotReference
 
 #![warn(missing_docs)]
@@ -36,10 +40,12 @@ mod datasets;
 mod detect;
 mod error;
 mod json;
+mod keypoints;
 mod native;
 mod npy;
 mod pickle;
 mod pose;
+mod smplx_model;
 mod zip;
 
 use std::fs;
@@ -49,14 +55,16 @@ pub use datasets::{
     amass_npz_from_bytes, read_amass_npz, read_signavatars_pkl, read_soke_dir, read_soke_frames,
     signavatars_from_bytes, soke_from_frame_bytes, SIGNAVATARS_FPS,
 };
-pub use detect::{detect, detect_from_bytes, read_clip, MotionFileKind};
+pub use detect::{detect, detect_from_bytes, read_clip, read_motion, MotionFileKind};
 pub use error::MotionError;
+pub use keypoints::{read_keypoint_clip, KeypointOptions, KeypointRepairs};
 pub use native::{
     clip_from_bytes, clip_to_binary, clip_to_json, read_reference, reference_from_bytes,
     reference_to_binary, reference_to_json, write_clip, write_reference, NativeFormat,
     BINARY_MAGIC, CLIP_FORMAT, NATIVE_VERSION, REFERENCE_FORMAT,
 };
 pub use pose::{PoseComponent, PoseHeader, PoseKeypoints};
+pub use smplx_model::{read_smplx_model, smplx_model_from_bytes, SmplxModel, MAX_MODEL_FILE_BYTES};
 
 /// Reads a whole file.
 fn read_bytes(path: &Path) -> Result<Vec<u8>, MotionError> {

@@ -170,15 +170,17 @@ impl PoseKeypoints {
             let points = (0..n_points)
                 .map(|p| string(&mut c, &w(&format!("point {p} name"))))
                 .collect::<Result<_, _>>()?;
+            // One label per table, not per value: a MediaPipe header has thousands of values.
+            let (limbs_label, colours_label) = (w("limbs"), w("colours"));
             let limbs = (0..n_limbs)
-                .map(|_| Ok((c.u16(&w("limbs"))?, c.u16(&w("limbs"))?)))
+                .map(|_| Ok((c.u16(&limbs_label)?, c.u16(&limbs_label)?)))
                 .collect::<Result<_, MotionError>>()?;
             let colors = (0..n_colors)
                 .map(|_| {
                     Ok([
-                        c.u16(&w("colours"))?,
-                        c.u16(&w("colours"))?,
-                        c.u16(&w("colours"))?,
+                        c.u16(&colours_label)?,
+                        c.u16(&colours_label)?,
+                        c.u16(&colours_label)?,
                     ])
                 })
                 .collect::<Result<_, MotionError>>()?;
@@ -230,6 +232,13 @@ impl PoseKeypoints {
         else {
             return Err(c.truncated("data", u64::MAX));
         };
+        if people == 0 && frames > 0 {
+            return Err(MotionError::malformed(
+                file,
+                "pose body",
+                format!("{frames} frames of 0 people"),
+            ));
+        }
         if n_conf == 0 {
             return Err(MotionError::NoFrames {
                 file: file.to_path_buf(),

@@ -5,6 +5,9 @@
 
 pub mod body;
 pub mod hand;
+pub mod keypoints;
+
+pub use keypoints::retarget_keypoints;
 
 use body::{BodyRetargetError, BodyRetargetOptions, BodyRetargetReport, HandInput};
 use hand::{operator_frame_keypoints, HandRetargeter};
@@ -35,8 +38,11 @@ pub fn retarget_clip(
 /// An embodiment with hand maps but no body map (a hand on its own, like the Linker hand) is
 /// retargeted by its hand maps alone, the rest of its joints held at the default pose.
 ///
-/// Hand poses must be absolute (`flat_hand_mean = true`): the built-in skeleton has no SMPL-X
-/// mean hand to add, so a mean-relative clip is refused rather than retargeted wrongly.
+/// Mean-relative hand poses (`flat_hand_mean = false`, SignAvatars, SOKE) need a skeleton that
+/// carries the SMPL-X mean hand ([`HumanSkeleton::with_hands_mean`], e.g. from the model file
+/// read by `signbot_motion_io::read_smplx_model`): the hand stage adds it
+/// ([`HumanSkeleton::hand_keypoints`]). Without one (the built-in skeleton has none) such a clip
+/// is refused rather than retargeted wrongly.
 pub fn retarget_clip_full(
     spec: &EmbodimentSpec,
     skeleton: &HumanSkeleton,
@@ -48,11 +54,13 @@ pub fn retarget_clip_full(
     if !want_hands {
         return body::retarget_clip_with_hands(spec, skeleton, clip, options, None);
     }
-    if !clip.flat_hand_mean {
+    if !clip.flat_hand_mean && skeleton.hands_mean().is_none() {
         return Err(BodyRetargetError::InvalidOption {
             option: "hands",
             reason: "the clip's hand poses are relative to the SMPL-X mean hand (flat_hand_mean = \
-                     false) and the built-in skeleton carries no mean hand; retarget the body only"
+                     false) and the skeleton carries no mean hand; give it hands_meanl/hands_meanr \
+                     from the SMPL-X model file (HumanSkeleton::with_hands_mean) or retarget the \
+                     body only"
                 .into(),
         });
     }

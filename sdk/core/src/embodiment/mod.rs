@@ -27,6 +27,7 @@
 mod error;
 mod manifest;
 mod resolve;
+pub mod signer;
 mod skeleton;
 mod summary;
 

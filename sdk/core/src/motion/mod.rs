@@ -2,9 +2,11 @@
 //! references that retargeting produces.
 
 mod clip;
+pub mod keypoints;
 mod reference;
 pub mod skeleton;
 pub mod smplx;
 
 pub use clip::{ClipError, SmplxClip, POSE_VALUES};
+pub use keypoints::{HumanMotion, KeypointClip};
 pub use reference::{FiniteDifference, RobotReference};

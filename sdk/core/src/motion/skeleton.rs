@@ -435,7 +435,7 @@ impl HumanSkeleton {
     /// Rest fingertip positions of one hand, MediaPipe finger order (thumb, index, middle, ring,
     /// little).
     pub fn rest_fingertips(&self, side: Side) -> &[Vector3<f64>; 5] {
-        &self.tips[side_index(side)]
+        &self.tips[side.index()]
     }
 
     /// Rest position of the chin landmark (carried by the head joint).
@@ -463,7 +463,7 @@ impl HumanSkeleton {
     /// # Panics
     /// If `finger > 4`.
     pub fn set_fingertip(&mut self, side: Side, finger: usize, rest_position: Vector3<f64>) {
-        self.tips[side_index(side)][finger] = rest_position;
+        self.tips[side.index()][finger] = rest_position;
     }
 
     /// World transforms of the 55 joints for a full pose (165 axis-angle values, SMPL-X order,
@@ -549,7 +549,7 @@ impl HumanSkeleton {
                 Side::Left => LEFT_HAND_POSE_START,
                 Side::Right => RIGHT_HAND_POSE_START,
             };
-            for (k, m) in mean[side_index(side)].iter().enumerate() {
+            for (k, m) in mean[side.index()].iter().enumerate() {
                 absolute[start + k] += m;
             }
             self.forward_into(&absolute, trans, &mut joints)?;
@@ -567,7 +567,7 @@ impl HumanSkeleton {
         joints: &[Se3],
         side: Side,
     ) -> [[f64; 3]; HAND_KEYPOINT_COUNT] {
-        let s = side_index(side);
+        let s = side.index();
         let shift = 15 * s;
         let wrist = &joints[20 + s];
         let mut out = [[0.0; 3]; HAND_KEYPOINT_COUNT];
@@ -600,13 +600,13 @@ impl HumanSkeleton {
     /// The rest offset of the palm centre from the wrist joint: half way from the wrist to the
     /// middle-finger MCP (joint `middle1`). In the wrist's rest frame (= world axes).
     pub fn palm_centre_offset(&self, side: Side) -> Vector3<f64> {
-        let s = side_index(side);
+        let s = side.index();
         0.5 * (self.rest[28 + 15 * s] - self.rest[20 + s])
     }
 
     /// The palm centre in the world for joint transforms from [`Self::forward`].
     pub fn palm_centre(&self, joints: &[Se3], side: Side) -> Vector3<f64> {
-        let s = side_index(side);
+        let s = side.index();
         joints[20 + s].transform_point(&self.palm_centre_offset(side))
     }
 
@@ -659,14 +659,6 @@ impl HumanSkeleton {
             hands_mean: None,
             stature: None,
         }
-    }
-}
-
-/// 0 for the left hand, 1 for the right.
-fn side_index(side: Side) -> usize {
-    match side {
-        Side::Left => 0,
-        Side::Right => 1,
     }
 }
 

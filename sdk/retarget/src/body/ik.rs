@@ -6,8 +6,7 @@ use signbot_core::kinematics::{self, ReferenceFrame};
 use signbot_core::spatial::skew;
 
 use super::{
-    link_world, side_index, BodyRetargetError, BodyRetargeter, FaceLandmark, IkOptions,
-    SMPLX_TO_ROBOT,
+    link_world, BodyRetargetError, BodyRetargeter, FaceLandmark, IkOptions, SMPLX_TO_ROBOT,
 };
 
 impl BodyRetargeter<'_> {
@@ -230,7 +229,7 @@ impl BodyRetargeter<'_> {
         }
         for (a, arm) in self.arms.iter().enumerate() {
             let after = blended_error(&points, a);
-            let st = &mut self.stats.arms[side_index(arm.side)];
+            let st = &mut self.stats.arms[arm.side.index()];
             st.sum_before += before[a];
             st.max_before = st.max_before.max(before[a]);
             st.sum_after += after;

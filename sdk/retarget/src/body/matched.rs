@@ -8,7 +8,7 @@ use signbot_core::motion::smplx::{JOINT_COUNT, PARENTS};
 use signbot_core::side::Side;
 
 use super::{
-    link_world, side_index, BodyRetargetError, BodyRetargetOptions, BodyRetargeter, FaceLandmark,
+    link_world, BodyRetargetError, BodyRetargetOptions, BodyRetargeter, FaceLandmark,
     SMPLX_TO_ROBOT,
 };
 
@@ -43,7 +43,7 @@ pub fn matched_skeleton(spec: &EmbodimentSpec) -> Result<HumanSkeleton, BodyReta
     }
     let mut middle_mcp: [Option<Vector3<f64>>; 2] = [None, None];
     for side in [Side::Left, Side::Right] {
-        let s = side_index(side);
+        let s = side.index();
         if let (Some(hand), Some(wrist)) =
             (retargeter.robot_hand_point(&tpose_q, side), mapped[20 + s])
         {
@@ -110,7 +110,7 @@ pub fn matched_skeleton(spec: &EmbodimentSpec) -> Result<HumanSkeleton, BodyReta
     }))?;
     // Fingertips: the built-in offsets from the last joint, scaled.
     for side in [Side::Left, Side::Right] {
-        let s = side_index(side);
+        let s = side.index();
         let tips = *reference.rest_fingertips(side);
         for (finger, tip) in tips.iter().enumerate() {
             let last = [39, 27, 30, 36, 33][finger] + 15 * s;

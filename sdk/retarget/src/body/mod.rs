@@ -748,7 +748,7 @@ impl<'a> BodyRetargeter<'a> {
             self.arms
                 .iter()
                 .map(|a| {
-                    let st = &s.arms[side_index(a.side)];
+                    let st = &s.arms[a.side.index()];
                     let n = st.frames.max(1) as f64;
                     IkArmReport {
                         side: a.side,
@@ -914,13 +914,6 @@ impl<'a> BodyRetargeter<'a> {
             }
         }
         Ok(())
-    }
-}
-
-fn side_index(side: Side) -> usize {
-    match side {
-        Side::Left => 0,
-        Side::Right => 1,
     }
 }
 
