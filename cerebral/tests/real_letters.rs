@@ -87,9 +87,12 @@ fn reads_the_real_asl_letters() {
     // The trait reads as read() does.
     let clip = read_keypoint_clip(&letters[0].1).unwrap();
     assert_eq!(translator.translate_keypoints(&clip).unwrap(), read[0].1);
-    // Issue 19 asks for 22; the features read 17 today (the fist letters A, M, N, S, T, E and
-    // the moving J and Z are the ones confused). This guards what is reached.
-    assert!(right >= 17, "{right}/26 real letters read right");
+    // Issue 19 asks for 22; the features read 18 today: the fist letters M, N and S read as E
+    // and N (the estimator's thumb lies flatter on the fist than the handshapes put it), L and
+    // Y as Z and A (their extended thumb points higher than the handshapes' 40-45° abduction),
+    // G as X and the moving J and Z as O and X (this signer draws them in a third of a second,
+    // the index forward and the palm down for Z). This guards what is reached.
+    assert!(right >= 18, "{right}/26 real letters read right");
 }
 
 #[test]

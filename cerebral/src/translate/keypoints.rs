@@ -187,27 +187,15 @@ pub fn keypoint_features(clip: &KeypointClip) -> (Vec<[f64; FEATURES]>, Side) {
     (out, dominant)
 }
 
-/// A letter's template as a reader sees a static letter: its held handshape. The synthesized
-/// span moves into and out of the hold, which a real speller's recording shows as the hand
-/// rising into the frame and dropping out (frames the estimator mostly misses); a static letter
-/// is its hold, so its frames become the mean of its middle third, for the same duration. A
-/// letter that moves (ASL's J and Z: the dominant fingertips travel more than half a palm
-/// length over the span) and a lexical sign keep every frame.
-pub fn held_template(frames: Vec<[f64; FEATURES]>, letter: bool) -> Vec<[f64; FEATURES]> {
+/// A static letter's template as a reader sees it: its held handshape. The synthesized span
+/// moves into and out of the hold, which a real speller's recording shows as the hand rising
+/// into the frame and dropping out (frames the estimator mostly misses); a static letter is its
+/// hold, so its frames become the mean of their middle third, for the same duration. Call it for
+/// letters without a movement in the lexicon (ASL's J and Z move: they, and lexical signs, keep
+/// every frame).
+pub fn held_template(frames: Vec<[f64; FEATURES]>) -> Vec<[f64; FEATURES]> {
     let n = frames.len();
-    if !letter || n < 3 {
-        return frames;
-    }
-    let travel: f64 = frames
-        .windows(2)
-        .map(|w| {
-            (DOMINANT_TIPS..DOMINANT_TIPS + 15)
-                .map(|i| (w[1][i] - w[0][i]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .sum();
-    if travel > 0.5 * WEIGHTS[4] || travel.is_nan() {
+    if n < 3 {
         return frames;
     }
     let middle = &frames[n / 3..(2 * n / 3).max(n / 3 + 1)];

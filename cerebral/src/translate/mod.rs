@@ -285,13 +285,16 @@ impl LexiconTranslator {
                         detail: e.to_string(),
                     }
                 })?;
+                let seen = keypoints::keypoint_features(&seen).0;
                 templates.push(Template {
                     output,
                     gloss,
-                    keypoint_frames: keypoints::held_template(
-                        keypoints::keypoint_features(&seen).0,
-                        letter,
-                    ),
+                    // A static letter is its hold; ASL's J and Z are their movement.
+                    keypoint_frames: if letter && sign.movement.is_empty() {
+                        keypoints::held_template(seen)
+                    } else {
+                        seen
+                    },
                     letter,
                     penalty,
                     frames: features(&span, synth.skeleton(), dominant)?,
@@ -653,5 +656,35 @@ impl Translator for LexiconTranslator {
 
     fn translate_keypoints(&mut self, clip: &KeypointClip) -> Result<String, CerebralError> {
         Ok(self.read(clip)?.text)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moving_letters_keep_their_movement_in_keypoint_templates() {
+        let translator = LexiconTranslator::new(Arc::new(SignBank::builtin().unwrap())).unwrap();
+        let frames = |gloss: &str| {
+            &translator
+                .templates
+                .iter()
+                .find(|t| t.gloss == gloss)
+                .unwrap()
+                .keypoint_frames
+        };
+        // A static letter is its hold: every frame the same.
+        let a = frames("A");
+        assert!(a.iter().all(|f| keypoints::distance(f, &a[0]) < 1e-12));
+        // J and Z are their movement: the hand's location and orientation change.
+        for gloss in ["J", "Z"] {
+            let m = frames(gloss);
+            let far = m
+                .iter()
+                .map(|f| keypoints::distance(f, &m[0]))
+                .fold(0.0, f64::max);
+            assert!(far > 0.1, "{gloss}: the template moves by {far}");
+        }
     }
 }
