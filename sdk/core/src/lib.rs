@@ -11,6 +11,7 @@
 //! - [`sim`]: the traits every physics backend implements ([`sim::PhysicsBackend`], [`sim::World`]);
 //! - [`motion`]: the motion types (SMPL-X clips, the SMPL-X skeleton, robot references);
 //! - [`cerebral`]: the traits of the language stack (translator, responder, generator);
+//! - [`limits`]: the input policy (file sizes, decompressed sizes, object counts, depths, rates);
 //! - [`side`], [`rotation`], [`fs`]: the small shared types and helpers below all of them.
 //!
 //! Units are SI; frames are z-up, x forward, right-handed. Quaternions name their order at every
@@ -24,6 +25,7 @@ pub mod dynamics;
 pub mod embodiment;
 pub mod fs;
 pub mod kinematics;
+pub mod limits;
 pub mod model;
 pub mod motion;
 pub mod rotation;
