@@ -22,7 +22,7 @@
 #![warn(missing_docs)]
 
 pub use signbot_core::{
-    cerebral, dynamics, embodiment, fs, kinematics, model, rotation, side, sim, spatial,
+    cerebral, dynamics, embodiment, fs, kinematics, limits, model, rotation, side, sim, spatial,
 };
 pub use signbot_metrics as metrics;
 pub use signbot_plugin as plugin;
