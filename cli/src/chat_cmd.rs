@@ -2,7 +2,7 @@
 //! translate → respond → generate signs → retarget → perform on an embodiment in a simulator —
 //! printing each stage.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use signbot::cerebral::{Cerebral, Speaker, Utterance};
 use signbot::control::episode::{EpisodeConfig, EpisodeRunner};
@@ -105,7 +105,26 @@ fn reply_motion(
     })
 }
 
+/// The files `chat` writes into `--out`.
+const CHAT_FILES: [&str; 6] = [
+    "reply_clip.json",
+    "reply_reference.json",
+    "metrics.json",
+    "trajectory.json",
+    files::PICTURES[0],
+    files::PICTURES[1],
+];
+
+/// Checks `--out` before the conversation: a bad one fails now, not after the episode.
+fn check_outputs(args: &ChatArgs) -> Result<(), String> {
+    let mut inputs = vec![Path::new(&args.embodiment)];
+    inputs.extend(args.motion.as_deref());
+    inputs.extend(args.cerebral.as_deref());
+    files::check_output_dir("--out", &args.out, &CHAT_FILES, &inputs)
+}
+
 pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    check_outputs(args)?;
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
     let (mut cerebral, source) = stack(args)?;

@@ -73,9 +73,10 @@ pub(crate) struct EvalArgs {
     /// A seed (the paper's: 123, 321, 1); repeatable.
     #[arg(long = "seed", default_values_t = signbot::control::episode::EVALUATION_SEEDS)]
     pub(crate) seeds: Vec<u64>,
-    /// How many of the built-in sentences (two per difficulty, easy first; at most 6).
-    #[arg(long, default_value_t = 6)]
-    pub(crate) sentences: usize,
+    /// How many of the built-in sentences (two per difficulty, easy first; 1 to 6).
+    // A range, not a clamp: `--sentences 0` or `100` used to run 1 or 6 without a word.
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u64).range(1..=SENTENCES.len() as u64))]
+    pub(crate) sentences: u64,
     /// Evaluate without SignBot's pushes.
     #[arg(long)]
     pub(crate) no_pushes: bool,
@@ -185,6 +186,12 @@ pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
             plugins,
         );
     }
+    files::check_output_dir(
+        "--out",
+        &args.out,
+        &["results.json", "table.md"],
+        &[Path::new(&args.embodiment)],
+    )?;
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let policy = run_cmd::required_policy_dir(args.policy.given(), &spec)?;
     // Check the policy before the long part.
@@ -194,7 +201,8 @@ pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
         .iter()
         .map(|b| backends::resolve(b, plugins))
         .collect::<Result<_, _>>()?;
-    let count = args.sentences.clamp(1, SENTENCES.len());
+    // In 1..=SENTENCES.len(), by the argument's range.
+    let count = usize::try_from(args.sentences).map_or(SENTENCES.len(), |n| n.min(SENTENCES.len()));
     let references = sentence_references(&spec, &SENTENCES[..count])?;
     let samplers: Vec<ReferenceSampler> = references
         .into_iter()

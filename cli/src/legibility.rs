@@ -133,6 +133,9 @@ pub(crate) fn run(
     json_out: bool,
     plugins: &[PathBuf],
 ) -> Result<(), String> {
+    // A bad --out fails now, not after the episodes.
+    let inputs: Vec<&std::path::Path> = embodiments.iter().map(std::path::Path::new).collect();
+    files::check_output_dir("--out", out, &["legibility.json", "legibility.md"], &inputs)?;
     let bank = Arc::new(SignBank::builtin().map_err(|e| e.to_string())?);
     let translator = LexiconTranslator::new(bank.clone()).map_err(|e| e.to_string())?;
     // Spelled words are read as a reader who sees the robot spell reads them: the manual

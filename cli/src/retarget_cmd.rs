@@ -17,7 +17,7 @@ use serde_json::{json, Value};
 use signbot::embodiment::EmbodimentSpec;
 use signbot::motion::io::{read_motion, read_soke_dir, write_reference, NativeFormat, SmplxModel};
 use signbot::motion::{HumanMotion, KeypointClip, RobotReference};
-use signbot::retarget::body::{BodyRetargetOptions, RootMode};
+use signbot::retarget::body::{BodyRetargetOptions, BodyRetargetReport, RootMode};
 use signbot::retarget::keypoints::{retarget_keypoints, ErrorStats, KeypointRetargetOptions};
 use signbot::retarget::retarget_clip_full;
 use signbot::side::Side;
@@ -66,7 +66,9 @@ pub(crate) struct RetargetArgs {
     /// Skip the IK refinement (pure rotation transfer; faster, less accurate).
     #[arg(long)]
     pub(crate) no_ik: bool,
-    /// Print a JSON summary on stdout (one document, a batch included) instead of text.
+    /// Print a JSON summary on stdout (one document, a batch included) instead of text: per
+    /// clip its files, frames and rates, `motion_kind` (`smplx` or `keypoints`) and the
+    /// retargeting's errors (`report` for SMPL-X clips: frames, clamps, residuals, IK).
     #[arg(long)]
     pub(crate) json: bool,
 }
@@ -259,7 +261,8 @@ impl Retargeting<'_> {
                 .map_err(|e| format!("{}: {e}", motion.display()))?;
         write_reference(out, &reference, format).map_err(|e| e.to_string())?;
         let mut summary = self.summary(motion, out, format, (clip.frames(), clip.fps), &reference);
-        summary["report"] = json!(format!("{report:?}"));
+        summary["motion_kind"] = json!("smplx");
+        summary["report"] = report_json(&report);
         let line = format!(
             "wrote {} ({} frames at {} Hz, {} DoF{}) from {} ({} frames at {} fps)",
             out.display(),
@@ -348,13 +351,65 @@ impl Retargeting<'_> {
     }
 }
 
+/// The body retargeter's report in `--json` (a clip's `report`), in a stable shape:
+/// `{"frames": n, "clamps": [{"dof", "name", "frames", "max_excess"}], "residuals":
+/// [{"smplx_joint", "name", "max", "mean"}], "ik": [{"side": "left" | "right",
+/// "arm_length_ratio", "mean_before", "max_before", "mean_after", "max_after"}]}`; excesses and
+/// residuals in rad, IK distances in m. (It used to be the Rust `Debug` text of the report, which
+/// no program could read and which changed with the code.)
+fn report_json(report: &BodyRetargetReport) -> Value {
+    let side = |s: Side| match s {
+        Side::Left => "left",
+        Side::Right => "right",
+    };
+    json!({
+        "frames": report.frames,
+        "clamps": report.clamps.iter().map(|c| json!({
+            "dof": c.dof,
+            "name": c.name,
+            "frames": c.frames,
+            "max_excess": c.max_excess,
+        })).collect::<Vec<_>>(),
+        "residuals": report.residuals.iter().map(|r| json!({
+            "smplx_joint": r.smplx_joint,
+            "name": r.name,
+            "max": r.max,
+            "mean": r.mean,
+        })).collect::<Vec<_>>(),
+        "ik": report.ik.iter().map(|a| json!({
+            "side": side(a.side),
+            "arm_length_ratio": a.arm_length_ratio,
+            "mean_before": a.mean_before,
+            "max_before": a.max_before,
+            "mean_after": a.mean_after,
+            "max_after": a.max_after,
+        })).collect::<Vec<_>>(),
+    })
+}
+
 fn pretty(value: &Value) -> String {
     serde_json::to_string_pretty(value).expect("JSON always serializes")
 }
 
+/// The inputs an output must not be: the clips (each file, or each SOKE folder's frames are
+/// not outputs anyway), the SMPL-X model and the manifest.
+fn inputs<'a>(sources: &'a [Source], args: &'a RetargetArgs) -> Vec<&'a Path> {
+    let mut inputs: Vec<&Path> = sources.iter().map(Source::path).collect();
+    inputs.extend(args.smplx_model.path.as_deref());
+    inputs.push(Path::new(&args.embodiment));
+    inputs
+}
+
 pub(crate) fn run(args: &RetargetArgs, plugins: &[PathBuf]) -> Result<(), String> {
-    let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let (sources, batch) = plan(&args.motions)?;
+    // The outputs are checked before anything is read or retargeted.
+    let batch_plan = if batch {
+        Some(batch_targets(&sources, args)?)
+    } else {
+        crate::files::check_output_file("--out", &args.out, &inputs(&sources, args))?;
+        None
+    };
+    let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let mut options = BodyRetargetOptions::default();
     if args.follow_root {
         options.root = RootMode::Follow;
@@ -369,8 +424,8 @@ pub(crate) fn run(args: &RetargetArgs, plugins: &[PathBuf]) -> Result<(), String
         want_hands: !args.no_hands && !spec.hand_retarget().is_empty(),
         soke_fps: args.soke_fps,
     };
-    if batch {
-        return run_batch(&job, &sources, args);
+    if let Some((format, targets)) = batch_plan {
+        return run_batch(&job, &sources, args, format, &targets);
     }
     // One clip, one file: the format follows the extension unless --format says otherwise.
     let format = args.format.map_or_else(
@@ -392,7 +447,12 @@ pub(crate) fn run(args: &RetargetArgs, plugins: &[PathBuf]) -> Result<(), String
     Ok(())
 }
 
-fn run_batch(job: &Retargeting<'_>, sources: &[Source], args: &RetargetArgs) -> Result<(), String> {
+/// A batch's format and output files, after the checks that refuse it before any work: `--out`
+/// a file, two clips of one stem, an output that is a device, a FIFO or one of the clips.
+fn batch_targets(
+    sources: &[Source],
+    args: &RetargetArgs,
+) -> Result<(NativeFormat, Vec<PathBuf>), String> {
     let format = native(args.format.unwrap_or(FormatChoice::Binary));
     let extension = if format == NativeFormat::Json {
         "json"
@@ -421,23 +481,37 @@ fn run_batch(job: &Retargeting<'_>, sources: &[Source], args: &RetargetArgs) -> 
             args.out.join(format!("{name}.{extension}")).display()
         ));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
-    let targets: Vec<PathBuf> = sources
+    let names: Vec<String> = sources
         .iter()
-        .map(|s| args.out.join(format!("{}.{extension}", s.stem())))
+        .map(|s| format!("{}.{extension}", s.stem()))
         .collect();
     // Never overwrite an input (e.g. `--out` is the input folder and the clips are .json).
-    for (s, t) in sources.iter().zip(&targets) {
-        if let (Ok(a), Ok(b)) = (s.path().canonicalize(), t.canonicalize()) {
-            if a == b {
-                return Err(format!(
-                    "the reference of {} would overwrite the clip itself; choose another --out directory or --format",
-                    s.path().display()
-                ));
-            }
+    let inputs = inputs(sources, args);
+    for (s, name) in sources.iter().zip(&names) {
+        if signbot::fs::check_output_file(&args.out.join(name), &[s.path()])
+            .is_err_and(|e| matches!(e, signbot::fs::OutputError::IsAnInput { .. }))
+        {
+            return Err(format!(
+                "the reference of {} would overwrite the clip itself; choose another --out directory or --format",
+                s.path().display()
+            ));
         }
     }
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    crate::files::check_output_dir("--out", &args.out, &names, &inputs)?;
+    let targets = names.iter().map(|n| args.out.join(n)).collect();
+    Ok((format, targets))
+}
+
+fn run_batch(
+    job: &Retargeting<'_>,
+    sources: &[Source],
+    args: &RetargetArgs,
+    format: NativeFormat,
+    targets: &[PathBuf],
+) -> Result<(), String> {
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let bar = crate::progress_bar(
         sources.len() as u64,
         "{elapsed_precise} [{bar:30}] {pos}/{len} clips  {msg}",
@@ -445,7 +519,7 @@ fn run_batch(job: &Retargeting<'_>, sources: &[Source], args: &RetargetArgs) -> 
     );
     let results: Vec<Result<Written, String>> = sources
         .par_iter()
-        .zip(&targets)
+        .zip(targets)
         .map(|(s, t)| {
             let r = job.one(s, t, format);
             bar.set_message(s.stem());
@@ -464,7 +538,7 @@ fn run_batch(job: &Retargeting<'_>, sources: &[Source], args: &RetargetArgs) -> 
     if args.json {
         let clips: Vec<Value> = sources
             .iter()
-            .zip(&targets)
+            .zip(targets)
             .zip(&results)
             .map(|((s, t), r)| match r {
                 Ok(w) => {

@@ -109,9 +109,9 @@ pub(crate) fn load_reference(
         e => e.to_string(),
     })?;
     if kind.is_reference() {
-        return read_reference(motion)
-            .map(|r| (r, false))
-            .map_err(|e| e.to_string());
+        let reference = read_reference(motion).map_err(|e| e.to_string())?;
+        check_reference_values(&reference).map_err(|e| format!("{}: {e}", motion.display()))?;
+        return Ok((reference, false));
     }
     let human = read_motion(motion).map_err(|e| e.to_string())?;
     let reference = match (&human, model) {
@@ -125,7 +125,70 @@ pub(crate) fn load_reference(
         _ => retarget_motion(spec, &human),
     }
     .map_err(|e| format!("retargeting {}: {e}", motion.display()))?;
+    // A clip of absurd numbers can retarget to one: refuse it here rather than perform it.
+    check_reference_values(&reference)
+        .map_err(|e| format!("retargeting {}: {e}", motion.display()))?;
     Ok((reference, true))
+}
+
+/// Bound on a reference's joint positions \[rad or m\]: a revolute joint's range is a few
+/// radians and a prismatic one's a metre or so; 1000 is far past any robot and far below what
+/// turns the PD law's torques into infinities.
+pub(crate) const MAX_JOINT_POSITION: f64 = 1e3;
+
+/// Bound on a reference's joint velocities \[rad/s or m/s\] and its root's speed.
+const MAX_JOINT_VELOCITY: f64 = 1e4;
+
+/// Refuses a reference read from a file whose numbers are not finite or absurd (q = 1e300): the
+/// episode would run on them and report a meaningless success.
+pub(crate) fn check_reference_values(reference: &RobotReference) -> Result<(), String> {
+    let dof = reference.dof().max(1);
+    let joint = |i: usize| {
+        let d = i % dof;
+        let name = reference.dof_names.get(d).map_or("?", String::as_str);
+        format!("frame {}, DoF {d} ({name})", i / dof)
+    };
+    if let Some(i) = reference
+        .q
+        .iter()
+        .position(|x| !(x.is_finite() && x.abs() <= MAX_JOINT_POSITION))
+    {
+        return Err(format!(
+            "joint position {:e} at {} is not a joint position (accepted: finite, at most {MAX_JOINT_POSITION} rad or m in magnitude)",
+            reference.q[i],
+            joint(i)
+        ));
+    }
+    if let Some(i) = reference
+        .qd
+        .iter()
+        .position(|x| !(x.is_finite() && x.abs() <= MAX_JOINT_VELOCITY))
+    {
+        return Err(format!(
+            "joint velocity {:e} at {} is not a joint velocity (accepted: finite, at most {MAX_JOINT_VELOCITY} rad/s or m/s in magnitude)",
+            reference.qd[i],
+            joint(i)
+        ));
+    }
+    let others: [(&str, &[f64]); 5] = [
+        ("keypoints", &reference.keypoints),
+        ("root_position", &reference.root_position),
+        ("root_orientation_xyzw", &reference.root_orientation_xyzw),
+        ("root_linear_velocity", &reference.root_linear_velocity),
+        ("root_angular_velocity", &reference.root_angular_velocity),
+    ];
+    for (name, values) in others {
+        if let Some(i) = values
+            .iter()
+            .position(|x| !(x.is_finite() && x.abs() <= MAX_JOINT_VELOCITY))
+        {
+            return Err(format!(
+                "{name}[{i}] is {:e}: expected a finite value of at most {MAX_JOINT_VELOCITY} in magnitude",
+                values[i]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `--smplx-model` of the commands that read SMPL-X clips (`retarget`, `run`, `metrics motion`).
@@ -191,6 +254,7 @@ pub(crate) fn retarget_motion(
 }
 
 pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    check_outputs(args)?;
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
     let model = args.smplx_model.load()?;
@@ -233,6 +297,21 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let written = write_outputs(args, &spec, &episode)?;
     print_summary(args, &episode, retargeted, &written)
+}
+
+/// The files `run` writes into `--out`.
+const RUN_FILES: [&str; 4] = [
+    "metrics.json",
+    "trajectory.json",
+    files::PICTURES[0],
+    files::PICTURES[1],
+];
+
+/// Checks `--out` before the episode: a bad one fails now, not after the simulation.
+fn check_outputs(args: &RunArgs) -> Result<(), String> {
+    let mut inputs = vec![args.motion.as_path(), Path::new(&args.embodiment)];
+    inputs.extend(args.smplx_model.path.as_deref());
+    files::check_output_dir("--out", &args.out, &RUN_FILES, &inputs)
 }
 
 /// Writes metrics.json, and (unless asked not to) trajectory.json and the pictures; returns the

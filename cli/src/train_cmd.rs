@@ -3,7 +3,7 @@
 //! training curve (CSV + PNG) and the policy file at the end.
 
 use std::ops::ControlFlow;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use signbot::control::observation::ObservationLayout;
 use signbot::embodiment::LowerBodyKind;
@@ -52,10 +52,11 @@ pub(crate) struct TrainArgs {
     /// Also train on this many random smooth upper-body motions (12 s each).
     #[arg(long, default_value_t = 16)]
     pub(crate) random_motions: usize,
-    /// Also train on this many built-in sentences signed by the lexicon (at most 10; none
-    /// is an evaluation sentence).
-    #[arg(long, default_value_t = 10)]
-    pub(crate) signed_sentences: usize,
+    /// Also train on this many built-in sentences signed by the lexicon (0 to 10; none is an
+    /// evaluation sentence).
+    // A range, not a silent `min`: asking for 50 used to train on 10 without a word.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(0..=TRAINING_SENTENCES.len() as u64))]
+    pub(crate) signed_sentences: u64,
     /// What the actions are added to: the default pose (SignBot) or the ankle balance (a
     /// residual policy).
     #[arg(long, value_enum, default_value = "default-pose")]
@@ -109,9 +110,34 @@ impl From<BaseChoice> for LowerBase {
     }
 }
 
+/// Checks `--out` before training: a bad one fails now, not after the first iterations.
+fn check_outputs(args: &TrainArgs) -> Result<(), String> {
+    let mut inputs: Vec<&Path> = args.motions.iter().map(PathBuf::as_path).collect();
+    inputs.push(Path::new(&args.embodiment));
+    // A checkpoint is two files beside each other (`model_500.safetensors`, `model_500.json`).
+    let resume: Vec<PathBuf> = args
+        .resume
+        .iter()
+        .flat_map(|c| [c.with_extension("safetensors"), c.with_extension("json")])
+        .collect();
+    inputs.extend(resume.iter().map(PathBuf::as_path));
+    files::check_output_dir(
+        "--out",
+        &args.out,
+        &[
+            LOWER_BODY_FILE,
+            "policy.safetensors",
+            "training.csv",
+            "reward.png",
+        ],
+        &inputs,
+    )
+}
+
 // `signbot train` step by step (embodiment, motions, env, trainer, report) over shared locals.
 #[allow(clippy::too_many_lines)]
 pub(crate) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    check_outputs(args)?;
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     if spec.lower_body() != LowerBodyKind::Legged {
         return Err(format!(
@@ -129,7 +155,10 @@ pub(crate) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
         random_upper_body_motions(&spec, args.random_motions, 12.0, args.seed)
             .map_err(|e| e.to_string())?,
     );
-    let signed = args.signed_sentences.min(TRAINING_SENTENCES.len());
+    // In 0..=TRAINING_SENTENCES.len(), by the argument's range.
+    let signed = usize::try_from(args.signed_sentences).map_or(TRAINING_SENTENCES.len(), |n| {
+        n.min(TRAINING_SENTENCES.len())
+    });
     motions.extend(crate::eval_cmd::sentence_references(
         &spec,
         &TRAINING_SENTENCES[..signed],

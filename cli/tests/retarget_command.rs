@@ -34,6 +34,11 @@ fn an_amass_clip_becomes_an_h1_reference() {
 
 #[test]
 fn mean_relative_hands_without_a_mean_are_refused_with_advice() {
+    // A writable --out (the output is checked before the clip is read), never written.
+    let out = std::env::temp_dir().join(format!(
+        "signbot-retarget-mean-hand-{}.json",
+        std::process::id()
+    ));
     let run = signbot(&[
         "retarget",
         "--embodiment",
@@ -41,7 +46,7 @@ fn mean_relative_hands_without_a_mean_are_refused_with_advice() {
         "--motion",
         "sdk/motion-io/tests/fixtures/motion/signavatars.pkl",
         "--out",
-        "/nonexistent/never_written.json",
+        out.to_str().unwrap(),
     ]);
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
@@ -49,6 +54,7 @@ fn mean_relative_hands_without_a_mean_are_refused_with_advice() {
         err.contains("mean hand") && err.contains("--no-hands"),
         "{err}"
     );
+    assert!(!out.exists());
 }
 
 #[test]

@@ -115,6 +115,9 @@ fn a_model_file_gives_a_signavatars_clip_its_hands() {
 
 #[test]
 fn a_missing_model_file_is_a_clear_error() {
+    // A writable --out (the output is checked before the model is read), never written.
+    let out =
+        std::env::temp_dir().join(format!("signbot-missing-model-{}.sbm", std::process::id()));
     let run = signbot(&[
         "retarget",
         "--embodiment",
@@ -122,7 +125,7 @@ fn a_missing_model_file_is_a_clear_error() {
         "--motion",
         SIGNAVATARS,
         "--out",
-        "/nonexistent/x.sbm",
+        out.to_str().unwrap(),
         "--smplx-model",
         "/nonexistent/SMPLX_NEUTRAL.npz",
     ]);
@@ -132,4 +135,5 @@ fn a_missing_model_file_is_a_clear_error() {
         err.contains("--smplx-model") && err.contains("SMPLX_NEUTRAL.npz"),
         "{err}"
     );
+    assert!(!out.exists());
 }

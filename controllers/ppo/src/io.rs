@@ -51,9 +51,20 @@ pub(crate) fn write_safetensors(
 /// A file's tensors by name and its string metadata.
 pub(crate) type Loaded = (HashMap<String, LoadedTensor>, HashMap<String, String>);
 
-/// Reads every tensor (all must be f32) and the metadata of a safetensors file.
+/// Reads every tensor (all must be f32, every value finite) and the metadata of a safetensors
+/// file (a regular file within the input limit: a device or a FIFO is refused before reading).
 pub(crate) fn read_safetensors(path: &Path) -> Result<Loaded, PpoError> {
-    let buf = std::fs::read(path).map_err(|e| PpoError::io(path, e))?;
+    use signbot::limits::{max_input_bytes, read_bounded, InputError};
+    let buf = read_bounded(path, max_input_bytes()).map_err(|e| match e {
+        InputError::Io { source, .. } => PpoError::io(path, source),
+        // Its message names the path already: say only what is wrong.
+        e => PpoError::format(
+            path,
+            e.to_string()
+                .trim_start_matches(&format!("{}: ", path.display()))
+                .to_owned(),
+        ),
+    })?;
     let st = SafeTensors::deserialize(&buf)
         .map_err(|e| PpoError::format(path, format!("not a safetensors file: {e}")))?;
     let (_, meta) = SafeTensors::read_metadata(&buf)
@@ -67,11 +78,22 @@ pub(crate) fn read_safetensors(path: &Path) -> Result<Loaded, PpoError> {
                 format!("tensor '{name}' is {:?}, expected F32", view.dtype()),
             ));
         }
-        let data = view
+        let data: Vec<f32> = view
             .data()
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
+        // A NaN or infinite weight makes every action NaN (or the PD targets absurd): refuse
+        // the file, naming the tensor, rather than run a robot on it.
+        if let Some(i) = data.iter().position(|x| !x.is_finite()) {
+            return Err(PpoError::format(
+                path,
+                format!(
+                    "tensor '{name}' holds a non-finite value ({}) at index {i}; the file is damaged or was written by a diverged training",
+                    data[i]
+                ),
+            ));
+        }
         out.insert(
             name,
             LoadedTensor {
@@ -143,5 +165,44 @@ mod tests {
         std::fs::write(&path, b"garbage").unwrap();
         let err = read_safetensors(&path).unwrap_err();
         assert!(matches!(err, PpoError::Format { .. }), "{err}");
+    }
+
+    #[test]
+    fn nan_or_infinite_weights_are_refused_with_the_tensor_name() {
+        let dir = tempfile::tempdir().unwrap();
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let path = dir.path().join("policy.safetensors");
+            let fine = [1.0f32, 2.0];
+            let weights = [0.5f32, bad, 0.25];
+            write_safetensors(
+                &path,
+                &[
+                    NamedTensor {
+                        name: "actor.0.bias".into(),
+                        shape: vec![2],
+                        data: &fine,
+                    },
+                    NamedTensor {
+                        name: "actor.0.weight".into(),
+                        shape: vec![3],
+                        data: &weights,
+                    },
+                ],
+                HashMap::new(),
+            )
+            .unwrap();
+            let err = read_safetensors(&path).unwrap_err().to_string();
+            assert!(
+                err.contains("'actor.0.weight'") && err.contains("non-finite"),
+                "{err}"
+            );
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_as_policy_file_is_refused_before_reading() {
+        let err = read_safetensors(Path::new("/dev/zero")).unwrap_err();
+        assert!(err.to_string().contains("character device"), "{err}");
     }
 }
