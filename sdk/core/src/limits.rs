@@ -214,8 +214,18 @@ fn check_range(what: &str, v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<(
         Ok(())
     } else {
         Err(format!(
-            "{what} is {v} {unit}: accepted are {lo} to {hi} {unit}"
+            "{what} is {} {unit}: accepted are {lo} to {hi} {unit}",
+            readable(v)
         ))
+    }
+}
+
+/// A number as a person writes it: `1e300`, not three hundred digits.
+pub fn readable(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e7).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
@@ -291,7 +301,7 @@ mod tests {
     #[test]
     fn absurd_rates_and_frame_counts_are_refused() {
         assert!(check_fps("fps", 1e-6).is_err());
-        assert!(check_fps("fps", 1e300).is_err());
+        assert!(check_fps("fps", 1e300).unwrap_err().contains("1e300"));
         assert!(check_fps("fps", f64::NAN).is_err());
         assert!(check_fps("fps", 30.0).is_ok());
         assert!(check_rate("physics", 1e12).is_err());

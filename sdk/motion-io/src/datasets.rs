@@ -8,6 +8,7 @@ use super::array::RawArray;
 use super::pickle::{self, Obj, Pickle};
 use super::zip::ZipArchive;
 use super::{check_finite, check_fps, npy, read_bytes, MotionError};
+use signbot_core::limits::{max_input_bytes, MAX_FRAMES, MAX_INPUT_ENV};
 use signbot_core::motion::{SmplxClip, POSE_VALUES};
 
 // Blocks of the 165-value full pose.
@@ -202,8 +203,19 @@ fn rows(
     Ok((t, v))
 }
 
-/// Final check (the readers build only valid clips; this keeps them honest).
+/// Final check (the readers build only valid clips; this keeps them honest), and the frame
+/// bound [`MAX_FRAMES`].
 fn finish(file: &Path, clip: SmplxClip) -> Result<SmplxClip, MotionError> {
+    if clip.frames() > MAX_FRAMES {
+        return Err(MotionError::over_limit(
+            file,
+            "clip",
+            format!(
+                "has {} frames, over the limit of {MAX_FRAMES}",
+                clip.frames()
+            ),
+        ));
+    }
     clip.validate()
         .map_err(|e| MotionError::malformed(file, "clip", e.to_string()))?;
     Ok(clip)
@@ -287,7 +299,7 @@ fn float_values(
     key: &str,
 ) -> Result<(Vec<usize>, Vec<f64>), MotionError> {
     const EXPECTED: &str = "float32 or float64 (an array, or a list of numbers)";
-    match p.numbers(id) {
+    match p.numbers(id, file, key)? {
         Some((shape, v, true)) => Ok((shape, v)),
         _ => Err(MotionError::dtype(file, key, EXPECTED, p.describe(id))),
     }
@@ -332,10 +344,36 @@ fn read_soke_frames_in(
     paths: &[impl AsRef<Path>],
     fps: f64,
 ) -> Result<SmplxClip, MotionError> {
+    // The rate first: nothing is read for a clip that would be refused anyway.
+    check_fps(clip, fps)?;
+    if paths.len() > MAX_FRAMES {
+        return Err(MotionError::over_limit(
+            clip,
+            "SOKE clip",
+            format!(
+                "has {} frame files, over the limit of {MAX_FRAMES} frames",
+                paths.len()
+            ),
+        ));
+    }
+    let limit = max_input_bytes();
+    let mut total = 0u64;
     let mut frames = Vec::with_capacity(paths.len());
     for p in paths {
         let p = p.as_ref();
-        frames.push((p.to_path_buf(), read_bytes(p)?));
+        let bytes = read_bytes(p)?;
+        total = total.saturating_add(bytes.len() as u64);
+        if total > limit {
+            return Err(MotionError::over_limit(
+                clip,
+                "SOKE clip",
+                format!(
+                    "frame files add up to more than the limit of {limit} bytes (set \
+                     {MAX_INPUT_ENV} to a larger size in MiB to accept it)"
+                ),
+            ));
+        }
+        frames.push((p.to_path_buf(), bytes));
     }
     soke_from_frame_bytes(clip, &frames, fps)
 }

@@ -66,36 +66,69 @@ pub fn detect(path: impl AsRef<Path>) -> Result<MotionFileKind, MotionError> {
 ///   magic number and layout version), the top-level member in JSON — so a clip whose text
 ///   mentions a reference is still a clip;
 /// * the datasets by their containers: a zip archive (`.npz`), a pickle (its protocol-2+ opcode,
-///   or joblib's zlib or gzip stream), a pose-format file (a leading version 0.1 or 0.2).
+///   joblib's zlib or gzip stream, or for protocols 0 and 1 an opening opcode and the final
+///   `STOP`), a pose-format file (a leading version 0.1 or 0.2).
 ///
 /// The file is not read further than that, so a kind does not promise that its reader accepts
 /// the file.
 ///
 /// # Errors
 /// A signbot file whose tag is missing or unknown, whose binary header is broken or whose JSON
-/// does not parse up to the tag; [`MotionError::Malformed`] for content of none of these kinds.
+/// does not parse up to the tag; [`MotionError::Empty`] for an empty file and
+/// [`MotionError::UnknownFormat`] (naming its first bytes) for content of none of these kinds.
 pub fn detect_from_bytes(bytes: &[u8], file: &Path) -> Result<MotionFileKind, MotionError> {
     if let Some(kind) = dataset_container(bytes) {
         return Ok(kind);
     }
+    if is_native(bytes) {
+        return native_kind(bytes, file);
+    }
+    if is_pose(bytes) {
+        return Ok(MotionFileKind::Pose);
+    }
+    Err(unknown_format(bytes, file))
+}
+
+/// Whether the bytes start like one of signbot's own files: the binary magic, or (after a
+/// byte-order mark and white space) a JSON object.
+fn is_native(bytes: &[u8]) -> bool {
     let text = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes);
     let first = text
         .iter()
         .find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'));
-    if bytes.starts_with(&BINARY_MAGIC[..4]) || first == Some(&b'{') {
-        return native_kind(bytes, file);
+    bytes.starts_with(&BINARY_MAGIC[..4]) || first == Some(&b'{')
+}
+
+/// Whether the bytes start with a pose-format version this crate reads.
+fn is_pose(bytes: &[u8]) -> bool {
+    match *bytes {
+        [a, b, c, d, ..] => pose::known_version(f32::from_le_bytes([a, b, c, d])).is_some(),
+        _ => false,
     }
-    if let [a, b, c, d, ..] = *bytes {
-        if pose::known_version(f32::from_le_bytes([a, b, c, d])).is_some() {
-            return Ok(MotionFileKind::Pose);
-        }
+}
+
+/// The error for content of no known kind: an empty file, or what it starts with.
+fn unknown_format(bytes: &[u8], file: &Path) -> MotionError {
+    if bytes.is_empty() {
+        return MotionError::Empty {
+            file: file.to_path_buf(),
+        };
     }
-    Err(MotionError::malformed(
-        file,
-        "motion file",
-        "not a signbot clip or reference (JSON or binary), a zip archive (.npz), a pickle \
-         (.pkl) or a pose-format file (.pose)",
-    ))
+    let head = &bytes[..bytes.len().min(8)];
+    let more = if bytes.len() > head.len() { " …" } else { "" };
+    let start = if head.iter().all(|b| b.is_ascii_graphic() || *b == b' ') {
+        format!("starts with `{}`{more}", String::from_utf8_lossy(head))
+    } else {
+        let hex: Vec<String> = head.iter().map(|b| format!("{b:02x}")).collect();
+        format!("starts with bytes {}{more}", hex.join(" "))
+    };
+    MotionError::UnknownFormat {
+        file: file.to_path_buf(),
+        detail: format!(
+            "{start}; expected an .npz (zip) archive, a .pkl pickle, a signbot clip or \
+             reference (.json, or binary .sbm) or a pose-format .pose file"
+        ),
+    }
 }
 
 /// Reads a clip in any format signbot reads: its JSON or binary files ([`clip_from_bytes`]),
@@ -108,7 +141,14 @@ pub fn read_clip(path: impl AsRef<Path>) -> Result<SmplxClip, MotionError> {
     match dataset_container(&bytes) {
         Some(MotionFileKind::Npz) => super::amass_npz_from_bytes(&bytes, path),
         Some(MotionFileKind::Pickle) => super::signavatars_from_bytes(&bytes, path),
-        _ => clip_from_bytes(&bytes, path),
+        _ if is_native(&bytes) => clip_from_bytes(&bytes, path),
+        _ if is_pose(&bytes) => Err(MotionError::unsupported(
+            path,
+            "clip",
+            "this is a pose-format keypoint file, not an SMPL-X clip (read it as motion: \
+             read_motion or read_keypoint_clip)",
+        )),
+        _ => Err(unknown_format(&bytes, path)),
     }
 }
 
@@ -135,6 +175,7 @@ pub fn read_motion(path: impl AsRef<Path>) -> Result<HumanMotion, MotionError> {
         Some(MotionFileKind::Pickle) => {
             super::signavatars_from_bytes(&bytes, path).map(HumanMotion::Smplx)
         }
+        _ if !is_native(&bytes) => Err(unknown_format(&bytes, path)),
         _ => {
             if let Ok(MotionFileKind::Reference(_)) = detect_from_bytes(&bytes, path) {
                 return Err(MotionError::unsupported(
@@ -173,11 +214,13 @@ fn native_kind(bytes: &[u8], file: &Path) -> Result<MotionFileKind, MotionError>
 
 /// The dataset container the first bytes are: a zip archive ([`MotionFileKind::Npz`]) or a
 /// pickle ([`MotionFileKind::Pickle`]: protocol 2 and later start with opcode `PROTO` 0x80;
-/// joblib's compressed pickles with a zlib or gzip header).
+/// joblib's compressed pickles with a zlib or gzip header; protocols 0 and 1 with the opcode
+/// that opens a dict, a list, a tuple or a global (`(`, `}`, `]`, `)`, `c`) and end with `STOP`).
 fn dataset_container(bytes: &[u8]) -> Option<MotionFileKind> {
     match bytes {
         [b'P', b'K', 3, 4, ..] | [b'P', b'K', 5, 6, ..] => Some(MotionFileKind::Npz),
         [0x80, ..] | [0x1f, 0x8b, ..] | [0x78, ..] => Some(MotionFileKind::Pickle),
+        [b'(' | b'}' | b']' | b')' | b'c', .., b'.'] => Some(MotionFileKind::Pickle),
         _ => None,
     }
 }
@@ -293,11 +336,20 @@ mod tests {
 
     #[test]
     fn garbage_and_unknown_tags_are_errors() {
-        for garbage in [&b""[..], b"hello", b"[1, 2]", &[0u8, 1, 2, 3, 4]] {
+        let e = kind(b"").unwrap_err();
+        assert!(matches!(e, MotionError::Empty { .. }), "{e}");
+        assert!(e.to_string().contains("empty file"), "{e}");
+        for garbage in [&b"hello"[..], b"[1, 2]", &[0u8, 1, 2, 3, 4]] {
             let e = kind(garbage).unwrap_err();
-            assert!(matches!(e, MotionError::Malformed { .. }), "{e}");
-            assert!(e.to_string().contains("not a signbot clip"), "{e}");
+            assert!(matches!(e, MotionError::UnknownFormat { .. }), "{e}");
+            assert!(e.to_string().contains("not a motion file"), "{e}");
         }
+        let e = kind(&[0x13, 0x37, 0xde, 0xad, 0xbe, 0xef, 1, 2, 3]).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("starts with bytes 13 37 de ad be ef 01 02 …"),
+            "{e}"
+        );
         let e = kind(br#"{"format": "other", "version": 1}"#).unwrap_err();
         assert!(e.to_string().contains("`other`"), "{e}");
         let e = kind(br#"{"version": 1}"#).unwrap_err();

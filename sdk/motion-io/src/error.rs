@@ -73,8 +73,15 @@ pub enum MotionError {
         /// The value (NaN for a JSON `null`).
         value: f64,
     },
-    /// A frame rate that is not positive and finite.
-    #[error("{}: fps is {fps}; expected a positive, finite frame rate", file.display())]
+    /// A frame rate outside [`signbot_core::limits::FPS_RANGE`] (not finite, not positive, or
+    /// absurdly low or high).
+    #[error(
+        "{}: fps is {}; accepted are {} to {} frames per second",
+        file.display(),
+        number(*fps),
+        signbot_core::limits::FPS_RANGE.0,
+        signbot_core::limits::FPS_RANGE.1
+    )]
     BadFps {
         /// The file.
         file: PathBuf,
@@ -125,6 +132,45 @@ pub enum MotionError {
         /// Details.
         detail: String,
     },
+    /// The input was refused by the SDK's input policy ([`signbot_core::limits`]) before it
+    /// was read: not a regular file (a device such as `/dev/zero`, a FIFO, a folder), or larger
+    /// than [`signbot_core::limits::max_input_bytes`].
+    #[error("{source}")]
+    Input {
+        /// The file.
+        file: PathBuf,
+        /// The refusal, which names the file and the limit.
+        #[source]
+        source: signbot_core::limits::InputError,
+    },
+    /// The content would take more than a limit of [`signbot_core::limits`] allows: an archive
+    /// member or a stream that decompresses past [`signbot_core::limits::max_input_bytes`], a
+    /// pickle creating more than [`signbot_core::limits::MAX_PICKLE_OBJECTS`] objects, nesting
+    /// deeper than [`signbot_core::limits::MAX_NESTING_DEPTH`], more frames than
+    /// [`signbot_core::limits::MAX_FRAMES`].
+    #[error("{}: {what} {detail}", file.display())]
+    OverLimit {
+        /// The file.
+        file: PathBuf,
+        /// What is too large (`zip member `poses.npy``, `pickle`, …).
+        what: String,
+        /// By how much, and which limit (and how to raise it when it can be raised).
+        detail: String,
+    },
+    /// The file is empty.
+    #[error("{}: empty file (0 bytes)", file.display())]
+    Empty {
+        /// The file.
+        file: PathBuf,
+    },
+    /// The content is none of the formats signbot reads.
+    #[error("{}: not a motion file (unrecognised format: {detail})", file.display())]
+    UnknownFormat {
+        /// The file.
+        file: PathBuf,
+        /// What it starts with, and what was expected.
+        detail: String,
+    },
     /// A structure that is broken: a bad magic number, a checksum mismatch, a JSON syntax error,
     /// an impossible pickle, trailing bytes …
     #[error("{}: malformed {what}: {detail}", file.display())]
@@ -136,6 +182,16 @@ pub enum MotionError {
         /// What is wrong.
         detail: String,
     },
+}
+
+/// A number as a person reads it: `24`, `0.5`, and `1e-9` or `1e300` rather than hundreds of
+/// digits.
+pub(crate) fn number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
 }
 
 /// A shape as Python writes it: `(2, 160)`, `(16,)`, `()`.
@@ -164,7 +220,11 @@ impl MotionError {
             | Self::Truncated { file, .. }
             | Self::UnsupportedVersion { file, .. }
             | Self::Unsupported { file, .. }
-            | Self::Malformed { file, .. } => file,
+            | Self::Malformed { file, .. }
+            | Self::Input { file, .. }
+            | Self::OverLimit { file, .. }
+            | Self::Empty { file }
+            | Self::UnknownFormat { file, .. } => file,
         }
     }
 
@@ -172,6 +232,25 @@ impl MotionError {
         Self::Io {
             file: file.to_path_buf(),
             source,
+        }
+    }
+
+    pub(crate) fn input(file: &Path, source: signbot_core::limits::InputError) -> Self {
+        Self::Input {
+            file: file.to_path_buf(),
+            source,
+        }
+    }
+
+    pub(crate) fn over_limit(
+        file: &Path,
+        what: impl Into<String>,
+        detail: impl Into<String>,
+    ) -> Self {
+        Self::OverLimit {
+            file: file.to_path_buf(),
+            what: what.into(),
+            detail: detail.into(),
         }
     }
 

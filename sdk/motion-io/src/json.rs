@@ -10,6 +10,10 @@ use serde::de::{self, Deserializer as _, MapAccess, Visitor};
 use serde_json::error::Category;
 use serde_json::Value;
 
+/// serde_json's recursion limit: nesting deeper is refused (well within
+/// [`signbot_core::limits::MAX_NESTING_DEPTH`]).
+const JSON_DEPTH: usize = 128;
+
 /// Where and why the text is not JSON.
 #[derive(Debug)]
 pub(crate) struct JsonError {
@@ -56,6 +60,12 @@ impl JsonError {
             .any(|w| bytes[at..].starts_with(w))
         {
             message = "NaN/Infinity is not JSON (signbot files hold only finite numbers)".into();
+        }
+        if message == "recursion limit exceeded" {
+            message = format!(
+                "arrays and objects nested more than {JSON_DEPTH} deep (the JSON reader's limit; \
+                 signbot's files nest at most 3 deep)"
+            );
         }
         Self {
             line,

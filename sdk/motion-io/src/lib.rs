@@ -18,9 +18,18 @@
 //! are offsets from the SMPL-X mean hand). Readers never guess it otherwise, and never guess a
 //! frame rate: where a file does not hold one, it is an argument.
 //!
-//! Every reader checks what it returns — shapes, NaN/infinity (with frame and index), a
-//! positive frame rate, at least one frame — and reports problems as a [`MotionError`] naming
-//! the file and the array or key. No input makes a reader panic. Writers check the value first
+//! Every reader checks what it returns — shapes, NaN/infinity (with frame and index), a frame
+//! rate in [`signbot_core::limits::FPS_RANGE`], at least one frame — and reports problems as a
+//! [`MotionError`] naming the file and the array or key. No input makes a reader panic.
+//!
+//! Every input goes through the SDK's input policy ([`signbot_core::limits`]): files are read
+//! with [`signbot_core::limits::read_bounded`] (regular files only, so `/dev/zero` or a FIFO is
+//! refused before a byte is read, and at most
+//! [`max_input_bytes`](signbot_core::limits::max_input_bytes)); archive members and compressed
+//! pickles stop inflating at that limit; pickles are bounded in objects
+//! ([`MAX_PICKLE_OBJECTS`](signbot_core::limits::MAX_PICKLE_OBJECTS)), memory and nesting; an
+//! empty file or one of no known format is named as such ([`MotionError::Empty`],
+//! [`MotionError::UnknownFormat`]). Writers check the value first
 //! and write atomically (a temporary file in the target's folder, then a rename), so a failed
 //! or refused write leaves no half-written file behind.
 //!
@@ -48,8 +57,9 @@ mod pose;
 mod smplx_model;
 mod zip;
 
-use std::fs;
 use std::path::Path;
+
+use signbot_core::limits;
 
 pub use datasets::{
     amass_npz_from_bytes, read_amass_npz, read_signavatars_pkl, read_soke_dir, read_soke_frames,
@@ -66,14 +76,20 @@ pub use native::{
 pub use pose::{PoseComponent, PoseHeader, PoseKeypoints};
 pub use smplx_model::{read_smplx_model, smplx_model_from_bytes, SmplxModel, MAX_MODEL_FILE_BYTES};
 
-/// Reads a whole file.
+/// Reads a whole file through the SDK's input policy ([`limits::read_bounded`] with
+/// [`limits::max_input_bytes`]): regular files only (a device, a FIFO or a folder is refused
+/// before a byte is read), at most the byte limit.
 fn read_bytes(path: &Path) -> Result<Vec<u8>, MotionError> {
-    fs::read(path).map_err(|e| MotionError::io(path, e))
+    limits::read_bounded(path, limits::max_input_bytes()).map_err(|e| match e {
+        // A file that cannot be opened or read is an I/O error, as it always was.
+        limits::InputError::Io { source, .. } => MotionError::io(path, source),
+        e => MotionError::input(path, e),
+    })
 }
 
-/// A positive, finite frame rate.
+/// A frame rate in [`limits::FPS_RANGE`].
 fn check_fps(file: &Path, fps: f64) -> Result<f64, MotionError> {
-    if fps.is_finite() && fps > 0.0 {
+    if limits::check_fps("fps", fps).is_ok() {
         Ok(fps)
     } else {
         Err(MotionError::BadFps {

@@ -13,9 +13,20 @@
 //!
 //! joblib's zlib and gzip compression are undone first; bz2, lzma/xz and lz4 are refused, as are
 //! out-of-band buffers, persistent ids (e.g. torch tensors) and the extension registry.
+//!
+//! Hostile pickles are bounded ([`signbot_core::limits`]): a compressed stream stops inflating at
+//! [`max_input_bytes`]; the VM counts every object it creates and every reference it pushes (a
+//! `DUP` or memo `GET` costs as much as a new object, and a list holds only what went through
+//! the stack) against [`MAX_PICKLE_OBJECTS`], and charges the memory of the arena, the stack,
+//! the containers and every byte string, text and array against [`max_input_bytes`]; `MARK`s
+//! nest at most [`MAX_NESTING_DEPTH`] deep. A pickle that shares one row between many frames
+//! (`[[0.0] * 182] * T`) is accepted, and its values are bounded when they are expanded
+//! ([`Pickle::numbers`]).
 
 use std::collections::HashMap;
 use std::path::Path;
+
+use signbot_core::limits::{max_input_bytes, MAX_INPUT_ENV, MAX_NESTING_DEPTH, MAX_PICKLE_OBJECTS};
 
 use super::array::{numel, Dtype, RawArray};
 use super::bytes::{crc32, Cursor};
@@ -64,16 +75,32 @@ pub(crate) enum Obj {
 pub(crate) struct Pickle {
     objs: Vec<Obj>,
     root: Id,
-    input_len: usize,
+    /// Bound on the values [`Pickle::numbers`] expands one object into (the byte limit / 8).
+    max_values: usize,
 }
 
 /// Decompresses joblib's zlib/gzip streams, then unpickles.
 pub(crate) fn load(bytes: &[u8], file: &Path) -> Result<Pickle, MotionError> {
-    let data = decompress(bytes, file)?;
+    load_with_limits(bytes, file, max_input_bytes(), MAX_PICKLE_OBJECTS)
+}
+
+/// [`load`] with explicit limits: `max_bytes` on the decompressed stream and on the memory the
+/// VM allocates, `max_objects` on the objects and references it creates.
+fn load_with_limits(
+    bytes: &[u8],
+    file: &Path,
+    max_bytes: u64,
+    max_objects: usize,
+) -> Result<Pickle, MotionError> {
+    let data = decompress(bytes, file, max_bytes)?;
     let bytes: &[u8] = data.as_deref().unwrap_or(bytes);
     let mut heap = Heap {
         objs: Vec::new(),
         budget: bytes.len().saturating_mul(2).saturating_add(1 << 20),
+        memory_left: max_bytes,
+        max_bytes,
+        objects: 0,
+        max_objects,
         file,
     };
     let mut c = Cursor::new(bytes, file);
@@ -81,14 +108,17 @@ pub(crate) fn load(bytes: &[u8], file: &Path) -> Result<Pickle, MotionError> {
     Ok(Pickle {
         objs: heap.objs,
         root,
-        input_len: bytes.len(),
+        max_values: usize::try_from(max_bytes / 8).unwrap_or(usize::MAX),
     })
 }
 
-/// Cap on a decompressed pickle.
-const MAX_INFLATED: usize = 1 << 31;
+/// How to raise the byte limit, for messages.
+fn raise_hint() -> String {
+    format!("set {MAX_INPUT_ENV} to a larger size in MiB to accept it")
+}
 
-fn decompress(bytes: &[u8], file: &Path) -> Result<Option<Vec<u8>>, MotionError> {
+fn decompress(bytes: &[u8], file: &Path, limit: u64) -> Result<Option<Vec<u8>>, MotionError> {
+    let max = usize::try_from(limit).unwrap_or(usize::MAX);
     let refuse = |what: &str| {
         Err(MotionError::unsupported(
             file,
@@ -98,12 +128,24 @@ fn decompress(bytes: &[u8], file: &Path) -> Result<Option<Vec<u8>>, MotionError>
             ),
         ))
     };
+    // Inflating stops at the limit, whatever the stream's trailer claims.
     let inflate_err = |e: miniz_oxide::inflate::DecompressError| {
-        MotionError::malformed(file, "compressed stream", e.to_string())
+        if e.status == miniz_oxide::inflate::TINFLStatus::HasMoreOutput {
+            MotionError::over_limit(
+                file,
+                "compressed pickle",
+                format!(
+                    "decompresses to more than the limit of {limit} bytes ({})",
+                    raise_hint()
+                ),
+            )
+        } else {
+            MotionError::malformed(file, "compressed stream", e.to_string())
+        }
     };
     match bytes {
         [0x78, b1, ..] if (0x78u16 * 256 + *b1 as u16).is_multiple_of(31) => {
-            miniz_oxide::inflate::decompress_to_vec_zlib_with_limit(bytes, MAX_INFLATED)
+            miniz_oxide::inflate::decompress_to_vec_zlib_with_limit(bytes, max)
                 .map(Some)
                 .map_err(inflate_err)
         }
@@ -127,7 +169,7 @@ fn decompress(bytes: &[u8], file: &Path) -> Result<Option<Vec<u8>>, MotionError>
                 c.take(2, "gzip header crc")?;
             }
             let body = c.take(c.remaining(), "gzip body")?;
-            let out = miniz_oxide::inflate::decompress_to_vec_with_limit(body, MAX_INFLATED)
+            let out = miniz_oxide::inflate::decompress_to_vec_with_limit(body, max)
                 .map_err(inflate_err)?;
             // The trailer: CRC-32 and size of the data (check when present).
             if body.len() >= 8 {
@@ -175,21 +217,72 @@ struct Heap<'f> {
     objs: Vec<Obj>,
     /// Bytes that copies may still use (a pickle can reference one object many times).
     budget: usize,
+    /// Bytes that the arena, the stack, containers, byte strings, texts and arrays may still
+    /// use (of `max_bytes`).
+    memory_left: u64,
+    max_bytes: u64,
+    /// Objects created and references pushed so far (of `max_objects`).
+    objects: usize,
+    max_objects: usize,
     file: &'f Path,
 }
 
+/// Memory of one object in the arena \[bytes\].
+const OBJ_BYTES: u64 = std::mem::size_of::<Obj>() as u64;
+/// Memory of one reference on the stack or in a container \[bytes\].
+const ID_BYTES: u64 = std::mem::size_of::<Id>() as u64;
+
 impl Heap<'_> {
-    fn push(&mut self, o: Obj) -> Id {
+    /// Adds an object to the arena (counted and charged).
+    fn push(&mut self, o: Obj) -> Result<Id, MotionError> {
+        self.count(1)?;
+        self.memory(OBJ_BYTES)?;
         self.objs.push(o);
-        self.objs.len() - 1
+        Ok(self.objs.len() - 1)
     }
 
-    fn charge(&mut self, bytes: usize) -> Result<(), MotionError> {
-        self.budget = self.budget.checked_sub(bytes).ok_or_else(|| {
-            MotionError::malformed(
+    /// Counts `n` objects or references against the object limit.
+    fn count(&mut self, n: usize) -> Result<(), MotionError> {
+        self.objects = self.objects.saturating_add(n);
+        if self.objects > self.max_objects {
+            return Err(MotionError::over_limit(
                 self.file,
                 "pickle",
-                "it references its objects so often that copies outgrow the file",
+                format!(
+                    "creates more than {} objects (MAX_PICKLE_OBJECTS; counting every value, \
+                     container item and shared reference): not a motion file",
+                    self.max_objects
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Charges `bytes` of memory against the byte limit.
+    fn memory(&mut self, bytes: u64) -> Result<(), MotionError> {
+        self.memory_left = self.memory_left.checked_sub(bytes).ok_or_else(|| {
+            MotionError::over_limit(
+                self.file,
+                "pickle",
+                format!(
+                    "builds objects of more than the limit of {} bytes ({})",
+                    self.max_bytes,
+                    raise_hint()
+                ),
+            )
+        })?;
+        Ok(())
+    }
+
+    /// Charges a copy of `bytes` bytes: against the memory limit and against the copy budget
+    /// (a pickle may not copy its objects into more than twice its size).
+    fn charge(&mut self, bytes: usize) -> Result<(), MotionError> {
+        self.memory(bytes as u64)?;
+        self.budget = self.budget.checked_sub(bytes).ok_or_else(|| {
+            MotionError::over_limit(
+                self.file,
+                "pickle",
+                "references its objects so often that copies outgrow the file",
             )
         })?;
         Ok(())
@@ -239,6 +332,7 @@ impl Heap<'_> {
     }
 }
 
+/// Bound on joblib object arrays nested in each other (each a pickle in the stream).
 const MAX_NESTING: usize = 4;
 
 struct Vm<'h, 'f> {
@@ -270,9 +364,29 @@ impl<'h, 'f> Vm<'h, 'f> {
         )
     }
 
-    fn push(&mut self, o: Obj) {
-        let id = self.heap.push(o);
+    /// Creates an object and pushes it.
+    fn push(&mut self, o: Obj) -> Result<(), MotionError> {
+        // Counted once, as an object; its slot on the stack (and later in a container) is
+        // charged as memory.
+        let id = self.heap.push(o)?;
+        self.heap.memory(2 * ID_BYTES)?;
         self.stack.push(id);
+        Ok(())
+    }
+
+    /// Pushes a reference to an existing object (DUP, memo GET): counted like an object, since
+    /// it costs memory wherever it ends up (the stack, a list).
+    fn push_id(&mut self, id: Id) -> Result<(), MotionError> {
+        self.heap.count(1)?;
+        self.heap.memory(2 * ID_BYTES)?;
+        self.stack.push(id);
+        Ok(())
+    }
+
+    /// Creates an object holding `bytes` bytes of payload and pushes it.
+    fn push_payload(&mut self, o: Obj, bytes: usize) -> Result<(), MotionError> {
+        self.heap.memory(bytes as u64)?;
+        self.push(o)
     }
 
     fn pop(&mut self) -> Result<Id, MotionError> {
@@ -307,13 +421,15 @@ impl<'h, 'f> Vm<'h, 'f> {
             .memo
             .get(&key)
             .ok_or_else(|| self.err(format!("memo key {key} not defined")))?;
-        self.stack.push(id);
-        Ok(())
+        self.push_id(id)
     }
 
     fn memo_put(&mut self, key: u64) -> Result<(), MotionError> {
         let top = self.top()?;
-        self.memo.insert(key, top);
+        if self.memo.insert(key, top).is_none() {
+            self.heap.count(1)?;
+            self.heap.memory(4 * ID_BYTES)?;
+        }
         Ok(())
     }
 
@@ -332,7 +448,20 @@ impl<'h, 'f> Vm<'h, 'f> {
                     c.u64("FRAME")?;
                 }
                 b'.' => return self.pop(),
-                b'(' => self.marks.push(self.stack.len()),
+                b'(' => {
+                    if self.marks.len() >= MAX_NESTING_DEPTH {
+                        return Err(MotionError::over_limit(
+                            self.heap.file,
+                            "pickle",
+                            format!(
+                                "nests more than {MAX_NESTING_DEPTH} MARKs deep \
+                                 (MAX_NESTING_DEPTH; opcode at byte {})",
+                                self.op_at
+                            ),
+                        ));
+                    }
+                    self.marks.push(self.stack.len());
+                }
                 b'0' => {
                     self.pop()?;
                 }
@@ -341,11 +470,11 @@ impl<'h, 'f> Vm<'h, 'f> {
                 }
                 b'2' => {
                     let top = self.top()?;
-                    self.stack.push(top);
+                    self.push_id(top)?;
                 }
-                b'N' => self.push(Obj::None),
-                0x88 => self.push(Obj::Bool(true)),
-                0x89 => self.push(Obj::Bool(false)),
+                b'N' => self.push(Obj::None)?,
+                0x88 => self.push(Obj::Bool(true))?,
+                0x89 => self.push(Obj::Bool(false))?,
                 b'I' => {
                     let s = self.text_line(c, "INT")?;
                     let o = match s.as_str() {
@@ -353,25 +482,25 @@ impl<'h, 'f> Vm<'h, 'f> {
                         "01" => Obj::Bool(true),
                         s => Obj::Int(s.trim().parse().map_err(|_| self.err("bad INT"))?),
                     };
-                    self.push(o);
+                    self.push(o)?;
                 }
                 b'J' => {
                     let v = c.i32("BININT")?;
-                    self.push(Obj::Int(v as i64));
+                    self.push(Obj::Int(v as i64))?;
                 }
                 b'K' => {
                     let v = c.u8("BININT1")?;
-                    self.push(Obj::Int(v as i64));
+                    self.push(Obj::Int(v as i64))?;
                 }
                 b'M' => {
                     let v = c.u16("BININT2")?;
-                    self.push(Obj::Int(v as i64));
+                    self.push(Obj::Int(v as i64))?;
                 }
                 b'L' => {
                     let s = self.text_line(c, "LONG")?;
                     let s = s.trim().trim_end_matches('L');
                     let o = s.parse().map(Obj::Int).unwrap_or(Obj::BigInt);
-                    self.push(o);
+                    self.push(o)?;
                 }
                 0x8a | 0x8b => {
                     let n = if op == 0x8a {
@@ -390,21 +519,22 @@ impl<'h, 'f> Vm<'h, 'f> {
                     } else {
                         Obj::BigInt
                     };
-                    self.push(o);
+                    self.push(o)?;
                 }
                 b'F' => {
                     let s = self.text_line(c, "FLOAT")?;
                     let v = s.trim().parse().map_err(|_| self.err("bad FLOAT"))?;
-                    self.push(Obj::Float(v));
+                    self.push(Obj::Float(v))?;
                 }
                 b'G' => {
                     let v = f64::from_be_bytes(c.array("BINFLOAT")?);
-                    self.push(Obj::Float(v));
+                    self.push(Obj::Float(v))?;
                 }
                 b'S' => {
                     let line = c.line("STRING")?;
                     let b = py_string_literal(line).ok_or_else(|| self.err("bad STRING"))?;
-                    self.push(Obj::Bytes(b));
+                    let n = b.len();
+                    self.push_payload(Obj::Bytes(b), n)?;
                 }
                 b'T' | b'U' | b'B' | b'C' | 0x8e | 0x96 => {
                     let n = match op {
@@ -417,7 +547,7 @@ impl<'h, 'f> Vm<'h, 'f> {
                         _ => c.u64("BINBYTES8/BYTEARRAY8")?,
                     };
                     let b = c.take_u64(n, "bytes")?;
-                    self.push(Obj::Bytes(b.to_vec()));
+                    self.push_payload(Obj::Bytes(b.to_vec()), b.len())?;
                 }
                 b'X' | 0x8c | 0x8d => {
                     let n = match op {
@@ -426,11 +556,11 @@ impl<'h, 'f> Vm<'h, 'f> {
                         _ => c.u64("BINUNICODE8")?,
                     };
                     let b = c.take_u64(n, "str")?;
-                    self.push(Obj::Str(String::from_utf8_lossy(b).into_owned()));
+                    self.push_payload(Obj::Str(String::from_utf8_lossy(b).into_owned()), b.len())?;
                 }
                 b'V' => {
                     let line = c.line("UNICODE")?;
-                    self.push(Obj::Str(raw_unicode_escape(line)));
+                    self.push_payload(Obj::Str(raw_unicode_escape(line)), 4 * line.len())?;
                 }
                 0x97 => {
                     return Err(MotionError::unsupported(
@@ -442,10 +572,10 @@ impl<'h, 'f> Vm<'h, 'f> {
                 0x98 => {
                     self.top()?;
                 }
-                b')' => self.push(Obj::Tuple(Vec::new())),
+                b')' => self.push(Obj::Tuple(Vec::new()))?,
                 b't' => {
                     let items = self.pop_mark()?;
-                    self.push(Obj::Tuple(items));
+                    self.push(Obj::Tuple(items))?;
                 }
                 0x85..=0x87 => {
                     let n = (op - 0x84) as usize;
@@ -454,12 +584,12 @@ impl<'h, 'f> Vm<'h, 'f> {
                         items.push(self.pop()?);
                     }
                     items.reverse();
-                    self.push(Obj::Tuple(items));
+                    self.push(Obj::Tuple(items))?;
                 }
-                b']' => self.push(Obj::List(Vec::new())),
+                b']' => self.push(Obj::List(Vec::new()))?,
                 b'l' => {
                     let items = self.pop_mark()?;
-                    self.push(Obj::List(items));
+                    self.push(Obj::List(items))?;
                 }
                 b'a' | b'e' | 0x90 => {
                     let items = if op == b'a' {
@@ -472,7 +602,7 @@ impl<'h, 'f> Vm<'h, 'f> {
                         v.extend(items);
                     }
                 }
-                b'}' => self.push(Obj::Dict(Vec::new())),
+                b'}' => self.push(Obj::Dict(Vec::new()))?,
                 b'd' | b's' | b'u' => {
                     let items = if op == b's' {
                         let v = self.pop()?;
@@ -487,7 +617,7 @@ impl<'h, 'f> Vm<'h, 'f> {
                     let pairs = items.chunks_exact(2).map(|p| (p[0], p[1]));
                     if op == b'd' {
                         let pairs = pairs.collect();
-                        self.push(Obj::Dict(pairs));
+                        self.push(Obj::Dict(pairs))?;
                     } else {
                         let target = self.top()?;
                         if let Obj::Dict(d) = &mut self.heap.objs[target] {
@@ -495,15 +625,15 @@ impl<'h, 'f> Vm<'h, 'f> {
                         }
                     }
                 }
-                0x8f => self.push(Obj::Set(Vec::new())),
+                0x8f => self.push(Obj::Set(Vec::new()))?,
                 0x91 => {
                     let items = self.pop_mark()?;
-                    self.push(Obj::Set(items));
+                    self.push(Obj::Set(items))?;
                 }
                 b'c' => {
                     let module = self.text_line(c, "GLOBAL")?;
                     let name = self.text_line(c, "GLOBAL")?;
-                    self.push(Obj::Global { module, name });
+                    self.push(Obj::Global { module, name })?;
                 }
                 0x93 => {
                     let name = self.pop()?;
@@ -512,29 +642,29 @@ impl<'h, 'f> Vm<'h, 'f> {
                     else {
                         return Err(self.err("STACK_GLOBAL of non-strings"));
                     };
-                    self.push(Obj::Global { module, name });
+                    self.push(Obj::Global { module, name })?;
                 }
                 b'R' | 0x81 => {
                     let args = self.pop()?;
                     let callable = self.pop()?;
                     let o = self.call(callable, args)?;
-                    self.push(o);
+                    self.push(o)?;
                 }
                 0x92 => {
                     let _kwargs = self.pop()?;
                     let args = self.pop()?;
                     let callable = self.pop()?;
                     let o = self.call(callable, args)?;
-                    self.push(o);
+                    self.push(o)?;
                 }
                 b'i' => {
                     let module = self.text_line(c, "INST")?;
                     let name = self.text_line(c, "INST")?;
                     let items = self.pop_mark()?;
-                    let class = self.heap.push(Obj::Global { module, name });
-                    let args = self.heap.push(Obj::Tuple(items));
+                    let class = self.heap.push(Obj::Global { module, name })?;
+                    let args = self.heap.push(Obj::Tuple(items))?;
                     let o = self.call(class, args)?;
-                    self.push(o);
+                    self.push(o)?;
                 }
                 b'o' => {
                     let mut items = self.pop_mark()?;
@@ -542,9 +672,9 @@ impl<'h, 'f> Vm<'h, 'f> {
                         return Err(self.err("OBJ without a class"));
                     }
                     let class = items.remove(0);
-                    let args = self.heap.push(Obj::Tuple(items));
+                    let args = self.heap.push(Obj::Tuple(items))?;
                     let o = self.call(class, args)?;
-                    self.push(o);
+                    self.push(o)?;
                 }
                 b'b' => {
                     let state = self.pop()?;
@@ -717,6 +847,7 @@ impl<'h, 'f> Vm<'h, 'f> {
                         pairs.push((*k, *v));
                     }
                 }
+                self.heap.count(pairs.len())?;
                 self.heap.charge(pairs.len() * 16)?;
                 Obj::Dict(pairs)
             }
@@ -725,6 +856,7 @@ impl<'h, 'f> Vm<'h, 'f> {
                     .and_then(|a| self.heap.items(a))
                     .map(<[Id]>::to_vec)
                     .unwrap_or_default();
+                self.heap.count(items.len())?;
                 self.heap.charge(items.len() * 8)?;
                 match name.as_str() {
                     "list" => Obj::List(items),
@@ -831,6 +963,7 @@ impl<'h, 'f> Vm<'h, 'f> {
                         .and_then(|n| n.checked_mul(d.size))
                         .ok_or_else(|| self.err(format!("array shape {shape:?} overflows")))?;
                     let data = c.take(n, &format!("joblib array data ({shape:?} {})", d.name()))?;
+                    self.heap.memory(n as u64)?;
                     Obj::Array(
                         RawArray::new(d, shape, fortran, data.to_vec()).map_err(|e| self.err(e))?,
                     )
@@ -925,8 +1058,27 @@ fn raw_unicode_escape(line: &[u8]) -> String {
     out
 }
 
+/// Numeric values: (shape, C-order values, whether the type is acceptable as floating point).
+pub(crate) type Numbers = (Vec<usize>, Vec<f64>, bool);
+
 /// Cap on nested Python lists converted to arrays.
 const MAX_LIST_DEPTH: usize = 8;
+
+/// The state of [`Pickle::flatten`].
+struct Flatten {
+    shape: Vec<usize>,
+    out: Vec<f64>,
+    visits: usize,
+    cap: usize,
+}
+
+/// Why [`Pickle::flatten`] stopped.
+enum Stop {
+    /// Not a rectangular list of numbers.
+    Irregular,
+    /// More values (or lists) than the cap.
+    TooMany,
+}
 
 impl Pickle {
     pub(crate) fn root(&self) -> Id {
@@ -977,53 +1129,118 @@ impl Pickle {
 
     /// A numeric value as (shape, C-order values, whether its type is acceptable as floating
     /// point data): numpy arrays (acceptable when float32/float64), Python floats and ints, and
-    /// (nested, rectangular) lists or tuples of them (always acceptable).
-    pub(crate) fn numbers(&self, id: Id) -> Option<(Vec<usize>, Vec<f64>, bool)> {
-        match &self.objs[id] {
-            Obj::Array(a) => Some((a.shape.clone(), a.to_f64()?, a.dtype.is_float())),
+    /// (nested, rectangular) lists or tuples of them (always acceptable; rows may be one list
+    /// shared by reference, as `[[0.0] * 182] * T` pickles).
+    ///
+    /// `Ok(None)` for any other object or a ragged list; an error when the values would be more
+    /// than the byte limit allows (8 bytes each), which shared rows can make of a small pickle.
+    pub(crate) fn numbers(
+        &self,
+        id: Id,
+        file: &Path,
+        key: &str,
+    ) -> Result<Option<Numbers>, MotionError> {
+        let too_many = |what: String| {
+            MotionError::over_limit(
+                file,
+                format!("`{key}`"),
+                format!(
+                    "{what}: over the limit of {} values of 8 bytes ({})",
+                    self.max_values,
+                    raise_hint()
+                ),
+            )
+        };
+        Ok(match &self.objs[id] {
+            Obj::Array(a) => {
+                let n = numel(&a.shape).unwrap_or(usize::MAX);
+                if n > self.max_values {
+                    return Err(too_many(format!("an array of shape {:?}", a.shape)));
+                }
+                a.to_f64().map(|v| (a.shape.clone(), v, a.dtype.is_float()))
+            }
             Obj::Float(v) => Some((vec![], vec![*v], true)),
             Obj::Int(v) => Some((vec![], vec![*v as f64], true)),
             Obj::List(_) | Obj::Tuple(_) => {
-                let mut shape = Vec::new();
-                let mut out = Vec::new();
-                let cap = self.input_len.max(1024);
-                self.flatten(id, 0, &mut shape, &mut out, cap)?;
-                Some((shape, out, true))
+                // The shape along the first items, before anything is expanded: rows shared
+                // many times over are refused by their count, not after filling memory.
+                let first = self.first_shape(id);
+                if numel(&first).is_none_or(|n| n > self.max_values) {
+                    return Err(too_many(format!(
+                        "a list of shape {}",
+                        super::error::tuple(&first)
+                    )));
+                }
+                let mut f = Flatten {
+                    shape: Vec::new(),
+                    out: Vec::new(),
+                    visits: 0,
+                    cap: self.max_values,
+                };
+                match self.flatten(id, 0, &mut f) {
+                    Ok(()) => Some((f.shape, f.out, true)),
+                    Err(Stop::Irregular) => None,
+                    Err(Stop::TooMany) => {
+                        return Err(too_many(format!(
+                            "a list of shape {} and more",
+                            super::error::tuple(&f.shape)
+                        )))
+                    }
+                }
             }
             _ => None,
-        }
+        })
     }
 
-    fn flatten(
-        &self,
-        id: Id,
-        depth: usize,
-        shape: &mut Vec<usize>,
-        out: &mut Vec<f64>,
-        cap: usize,
-    ) -> Option<()> {
-        if out.len() >= cap {
-            return None;
+    /// The lengths of the nested lists along their first items (the shape, if rectangular).
+    fn first_shape(&self, mut id: Id) -> Vec<usize> {
+        let mut shape = Vec::new();
+        while let Obj::List(items) | Obj::Tuple(items) = &self.objs[id] {
+            if shape.len() >= MAX_LIST_DEPTH {
+                break;
+            }
+            shape.push(items.len());
+            match items.first() {
+                Some(&first) => id = first,
+                None => break,
+            }
         }
-        let leaf = |v: f64, out: &mut Vec<f64>| (depth == shape.len()).then(|| out.push(v));
+        shape
+    }
+
+    /// Depth-first over nested lists; every list and number visited counts against `cap`, so
+    /// that lists shared many times over cannot make the walk (or its output) unbounded.
+    fn flatten(&self, id: Id, depth: usize, f: &mut Flatten) -> Result<(), Stop> {
+        f.visits += 1;
+        if f.visits > f.cap || f.out.len() >= f.cap {
+            return Err(Stop::TooMany);
+        }
+        let leaf = |v: f64, f: &mut Flatten| {
+            if depth == f.shape.len() {
+                f.out.push(v);
+                Ok(())
+            } else {
+                Err(Stop::Irregular)
+            }
+        };
         match &self.objs[id] {
-            Obj::Float(v) => leaf(*v, out),
-            Obj::Int(v) => leaf(*v as f64, out),
+            Obj::Float(v) => leaf(*v, f),
+            Obj::Int(v) => leaf(*v as f64, f),
             Obj::List(items) | Obj::Tuple(items) if depth < MAX_LIST_DEPTH => {
-                if depth == shape.len() {
-                    if !out.is_empty() {
-                        return None; // a list where an earlier sibling held a number
+                if depth == f.shape.len() {
+                    if !f.out.is_empty() {
+                        return Err(Stop::Irregular); // a list where an earlier sibling held a number
                     }
-                    shape.push(items.len());
-                } else if shape.get(depth) != Some(&items.len()) {
-                    return None; // ragged
+                    f.shape.push(items.len());
+                } else if f.shape.get(depth) != Some(&items.len()) {
+                    return Err(Stop::Irregular); // ragged
                 }
                 for &i in items {
-                    self.flatten(i, depth + 1, shape, out, cap)?;
+                    self.flatten(i, depth + 1, f)?;
                 }
-                Some(())
+                Ok(())
             }
-            _ => None,
+            _ => Err(Stop::Irregular),
         }
     }
 }
@@ -1042,7 +1259,10 @@ mod tests {
         let p = b"\x80\x02}q\x00(X\x01\x00\x00\x00aq\x01]q\x02(K\x01G@\x04\x00\x00\x00\x00\x00\x00eU\x01bq\x03\x88N\x86q\x04u.";
         let p = run(p).unwrap();
         let a = p.get(p.root(), "a").unwrap();
-        assert_eq!(p.numbers(a).unwrap(), (vec![2], vec![1.0, 2.5], true));
+        assert_eq!(
+            p.numbers(a, Path::new("t.pkl"), "a").unwrap().unwrap(),
+            (vec![2], vec![1.0, 2.5], true)
+        );
         let b = p.get(p.root(), "b").unwrap();
         assert_eq!(p.describe(b), "tuple");
         assert!(p.get(p.root(), "c").is_none());
@@ -1053,7 +1273,10 @@ mod tests {
         // (dp0\nS'x'\np1\n(lp2\nF1.5\naI7\nas. == {'x': [1.5, 7]}
         let p = run(b"(dp0\nS'x'\np1\n(lp2\nF1.5\naI7\nas.").unwrap();
         let x = p.get(p.root(), "x").unwrap();
-        assert_eq!(p.numbers(x).unwrap().1, vec![1.5, 7.0]);
+        assert_eq!(
+            p.numbers(x, Path::new("t.pkl"), "x").unwrap().unwrap().1,
+            vec![1.5, 7.0]
+        );
         assert_eq!(py_string_literal(b"'a\\x41\\101\\n'").unwrap(), b"aAA\n");
         assert_eq!(raw_unicode_escape(b"a\\u00e9\\U0001F600"), "aé😀");
     }
@@ -1092,7 +1315,10 @@ mod tests {
         }
         p.push(b'.');
         let pk = run(&p).unwrap();
-        let (shape, values, float) = pk.numbers(pk.root()).unwrap();
+        let (shape, values, float) = pk
+            .numbers(pk.root(), Path::new("t.pkl"), "x")
+            .unwrap()
+            .unwrap();
         assert_eq!(
             (shape, values, float),
             (vec![2, 2], vec![1.0, 2.0, 3.0, 4.0], true)
@@ -1100,6 +1326,30 @@ mod tests {
         // One byte short: truncated inside the array data.
         let cut = [&p[..p.len() - 2], b"."].concat();
         assert!(matches!(run(&cut), Err(MotionError::Truncated { .. })));
+    }
+
+    #[test]
+    fn a_compressed_stream_stops_inflating_at_the_limit() {
+        // 64 KiB of zeros in 100-odd bytes of zlib, against a 4 KiB limit.
+        let bomb = miniz_oxide::deflate::compress_to_vec_zlib(&[0u8; 64 << 10], 9);
+        let e = load_with_limits(&bomb, Path::new("t.pkl"), 4096, 1000).unwrap_err();
+        assert!(matches!(e, MotionError::OverLimit { .. }), "{e}");
+        assert!(
+            e.to_string().contains("more than the limit of 4096 bytes"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_memory_of_created_objects_is_bounded() {
+        // One 8 KiB bytes object against a 4 KiB limit.
+        let mut p = b"\x80\x04B\x00\x20\x00\x00".to_vec();
+        p.extend(std::iter::repeat_n(0u8, 8192));
+        p.push(b'.');
+        let e = load_with_limits(&p, Path::new("t.pkl"), 4096, 1000).unwrap_err();
+        assert!(matches!(e, MotionError::OverLimit { .. }), "{e}");
+        assert!(e.to_string().contains("builds objects of more than"), "{e}");
+        assert!(load_with_limits(&p, Path::new("t.pkl"), 1 << 20, 1000).is_ok());
     }
 
     #[test]
@@ -1112,6 +1362,6 @@ mod tests {
             p.extend_from_slice(b"h\x01h\x00\x85R0");
         }
         p.extend_from_slice(b"N.");
-        assert!(matches!(run(&p), Err(MotionError::Malformed { .. })));
+        assert!(matches!(run(&p), Err(MotionError::OverLimit { .. })));
     }
 }

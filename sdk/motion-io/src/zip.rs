@@ -1,8 +1,16 @@
 //! A minimal zip reader for `.npz` archives: the central directory (with zip64), stored and
 //! deflated members, CRC-32 checked. No encryption, no multi-disk archives.
+//!
+//! Zip bombs are bounded ([`signbot_core::limits::max_input_bytes`]): a member whose declared
+//! size is over the limit is refused before it is inflated, inflating stops at the declared size
+//! (and so at the limit) whatever the data holds, and the members read from one archive may not
+//! add up to more than the limit either.
 
 use std::borrow::Cow;
+use std::cell::Cell;
 use std::path::Path;
+
+use signbot_core::limits::{max_input_bytes, MAX_INPUT_ENV};
 
 use super::bytes::{crc32, Cursor};
 use super::MotionError;
@@ -31,11 +39,24 @@ pub(crate) struct ZipArchive<'a> {
     data: &'a [u8],
     file: &'a Path,
     entries: Vec<Entry>,
+    /// Bound on one member and on all members read, decompressed \[bytes\].
+    limit: u64,
+    /// Bytes of the members read so far, decompressed.
+    read_so_far: Cell<u64>,
 }
 
 impl<'a> ZipArchive<'a> {
-    /// Reads the central directory.
+    /// Reads the central directory; members are bounded by [`max_input_bytes`].
     pub(crate) fn open(data: &'a [u8], file: &'a Path) -> Result<Self, MotionError> {
+        Self::open_with_limit(data, file, max_input_bytes())
+    }
+
+    /// [`ZipArchive::open`] with an explicit bound on the decompressed members \[bytes\].
+    pub(crate) fn open_with_limit(
+        data: &'a [u8],
+        file: &'a Path,
+        limit: u64,
+    ) -> Result<Self, MotionError> {
         let not_zip = |detail: &str| MotionError::NotZip {
             file: file.to_path_buf(),
             detail: detail.into(),
@@ -135,6 +156,8 @@ impl<'a> ZipArchive<'a> {
             data,
             file,
             entries,
+            limit,
+            read_so_far: Cell::new(0),
         })
     }
 
@@ -152,6 +175,32 @@ impl<'a> ZipArchive<'a> {
         if e.flags & 1 != 0 {
             return Err(MotionError::unsupported(self.file, what, "it is encrypted"));
         }
+        // Refused by its declared size before anything is inflated, alone and with the members
+        // read before it.
+        let hint = format!("set {MAX_INPUT_ENV} to a larger size in MiB to accept it");
+        if e.uncompressed > self.limit {
+            return Err(MotionError::over_limit(
+                self.file,
+                what,
+                format!(
+                    "decompresses to {} bytes, over the limit of {} bytes ({hint})",
+                    e.uncompressed, self.limit
+                ),
+            ));
+        }
+        let total = self.read_so_far.get().saturating_add(e.uncompressed);
+        if total > self.limit {
+            return Err(MotionError::over_limit(
+                self.file,
+                what,
+                format!(
+                    "brings the archive's decompressed members to {total} bytes, over the limit \
+                     of {} bytes ({hint})",
+                    self.limit
+                ),
+            ));
+        }
+        self.read_so_far.set(total);
         let at = usize::try_from(e.local_offset).unwrap_or(usize::MAX);
         let mut c = Cursor::at(self.data, at, self.file);
         if c.u32(&what)? != LOCAL {
@@ -177,9 +226,21 @@ impl<'a> ZipArchive<'a> {
                 Cow::Borrowed(raw)
             }
             8 => {
+                // At most the declared size (≤ the limit): the data may hold more.
                 let limit = usize::try_from(e.uncompressed).unwrap_or(usize::MAX);
                 let out = miniz_oxide::inflate::decompress_to_vec_with_limit(raw, limit).map_err(
-                    |err| MotionError::malformed(self.file, &what, format!("deflate: {err}")),
+                    |err| {
+                        let detail =
+                            if err.status == miniz_oxide::inflate::TINFLStatus::HasMoreOutput {
+                                format!(
+                                    "inflates to more than the {} bytes the directory says",
+                                    e.uncompressed
+                                )
+                            } else {
+                                format!("deflate: {err}")
+                            };
+                        MotionError::malformed(self.file, &what, detail)
+                    },
                 )?;
                 if out.len() as u64 != e.uncompressed {
                     return Err(MotionError::malformed(
@@ -211,5 +272,94 @@ impl<'a> ZipArchive<'a> {
             ));
         }
         Ok(Some(out))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A zip archive of deflated members `(name, contents, declared uncompressed size)`.
+    fn zip(members: &[(&str, &[u8], u32)]) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut central = Vec::new();
+        for &(name, contents, declared) in members {
+            let data = miniz_oxide::deflate::compress_to_vec(contents, 6);
+            let crc = crc32(contents);
+            let offset = out.len() as u32;
+            let fields = |v: &mut Vec<u8>| {
+                v.extend_from_slice(&[20, 0, 0, 0, 8, 0, 0, 0, 0, 0]);
+                v.extend_from_slice(&crc.to_le_bytes());
+                v.extend_from_slice(&(data.len() as u32).to_le_bytes());
+                v.extend_from_slice(&declared.to_le_bytes());
+                v.extend_from_slice(&(name.len() as u16).to_le_bytes());
+                v.extend_from_slice(&0u16.to_le_bytes());
+            };
+            out.extend_from_slice(&LOCAL.to_le_bytes());
+            fields(&mut out);
+            out.extend_from_slice(name.as_bytes());
+            out.extend_from_slice(&data);
+            central.extend_from_slice(&CENTRAL.to_le_bytes());
+            central.extend_from_slice(&[20, 0]);
+            fields(&mut central);
+            // Comment length, disk, internal and external attributes.
+            central.extend_from_slice(&[0; 10]);
+            central.extend_from_slice(&offset.to_le_bytes());
+            central.extend_from_slice(name.as_bytes());
+        }
+        let cd_offset = out.len() as u32;
+        out.extend_from_slice(&central);
+        out.extend_from_slice(&EOCD.to_le_bytes());
+        out.extend_from_slice(&[0; 4]);
+        let n = (members.len() as u16).to_le_bytes();
+        out.extend_from_slice(&[n[0], n[1], n[0], n[1]]);
+        out.extend_from_slice(&(central.len() as u32).to_le_bytes());
+        out.extend_from_slice(&cd_offset.to_le_bytes());
+        out.extend_from_slice(&[0, 0]);
+        out
+    }
+
+    fn f() -> &'static Path {
+        Path::new("t.npz")
+    }
+
+    #[test]
+    fn a_member_declared_over_the_limit_is_refused_before_inflating() {
+        // 64 KiB of zeros deflate to a few hundred bytes (a zip bomb in small).
+        let zeros = vec![0u8; 64 << 10];
+        let z = zip(&[("poses.npy", &zeros, zeros.len() as u32)]);
+        assert!(z.len() < 1024);
+        // Within the limit, it reads.
+        let a = ZipArchive::open_with_limit(&z, f(), 64 << 10).unwrap();
+        assert_eq!(a.read("poses.npy").unwrap().unwrap().as_ref(), &zeros[..]);
+        let a = ZipArchive::open_with_limit(&z, f(), 4096).unwrap();
+        let e = a.read("poses.npy").unwrap_err();
+        assert!(matches!(e, MotionError::OverLimit { .. }), "{e}");
+        let msg = e.to_string();
+        assert!(msg.contains("65536 bytes") && msg.contains("4096"), "{msg}");
+        assert!(msg.contains(MAX_INPUT_ENV), "{msg}");
+    }
+
+    #[test]
+    fn members_adding_up_to_more_than_the_limit_are_refused() {
+        let z = zip(&[("a.npy", &[0; 600], 600), ("b.npy", &[0; 600], 600)]);
+        let a = ZipArchive::open_with_limit(&z, f(), 1000).unwrap();
+        assert!(a.read("a.npy").unwrap().is_some());
+        let e = a.read("b.npy").unwrap_err();
+        assert!(matches!(e, MotionError::OverLimit { .. }), "{e}");
+        assert!(e.to_string().contains("1200 bytes"), "{e}");
+    }
+
+    #[test]
+    fn inflating_stops_at_the_declared_size_whatever_the_data_holds() {
+        // The directory says 100 bytes; the data inflates to 64 KiB.
+        let z = zip(&[("poses.npy", &vec![0u8; 64 << 10], 100)]);
+        let a = ZipArchive::open_with_limit(&z, f(), 1 << 20).unwrap();
+        let e = a.read("poses.npy").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("inflates to more than the 100 bytes the directory says"),
+            "{e}"
+        );
     }
 }

@@ -390,7 +390,8 @@ fn zero_people_is_an_error_that_says_so() {
 fn bad_frame_rates_are_errors() {
     let (bytes, _) = real_file();
     let h = header_len(&bytes);
-    for fps in [0.0f32, -25.0, f32::NAN, f32::INFINITY] {
+    // Absurdly low and high rates too (FPS_RANGE): 1e-6 fps would stretch a clip to years.
+    for fps in [0.0f32, -25.0, f32::NAN, f32::INFINITY, 1e-6, 1e30] {
         let mut b = bytes.clone();
         b[h..h + 4].copy_from_slice(&fps.to_le_bytes());
         let (e, msg) = refused(&b, &format!("fps_{fps}"));

@@ -8,7 +8,7 @@ pub const POSE_VALUES: usize = super::smplx::JOINT_COUNT * 3;
 /// translation, with the body shape and the frame rate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SmplxClip {
-    /// Frames per second (> 0).
+    /// Frames per second, in [`crate::limits::FPS_RANGE`].
     pub fps: f64,
     /// `frames × 165` axis-angle values \[rad\], row-major by frame.
     pub poses: Vec<f64>,
@@ -27,8 +27,18 @@ pub struct SmplxClip {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ClipError {
-    /// A frame rate that is not positive and finite.
-    #[error("fps is {fps}; expected a positive frame rate")]
+    /// A frame rate outside [`crate::limits::FPS_RANGE`] (not finite, not positive, or absurdly
+    /// low or high).
+    #[error(
+        "fps is {}; accepted are {} to {} frames per second",
+        if fps.is_finite() && *fps != 0.0 && !(1e-4..1e9).contains(&fps.abs()) {
+            format!("{fps:e}")
+        } else {
+            fps.to_string()
+        },
+        crate::limits::FPS_RANGE.0,
+        crate::limits::FPS_RANGE.1
+    )]
     BadFps {
         /// The value.
         fps: f64,
@@ -78,9 +88,9 @@ impl SmplxClip {
         &self.poses[frame * POSE_VALUES..(frame + 1) * POSE_VALUES]
     }
 
-    /// Checks shapes, frame rate and finiteness.
+    /// Checks shapes, frame rate ([`crate::limits::FPS_RANGE`]) and finiteness.
     pub fn validate(&self) -> Result<(), ClipError> {
-        if !(self.fps.is_finite() && self.fps > 0.0) {
+        if crate::limits::check_fps("fps", self.fps).is_err() {
             return Err(ClipError::BadFps { fps: self.fps });
         }
         let frames = self.trans.len() / 3;
@@ -140,6 +150,23 @@ mod tests {
             betas: vec![0.0; 10],
             flat_hand_mean: false,
             text: None,
+        }
+    }
+
+    #[test]
+    fn absurd_frame_rates_are_refused() {
+        // 1e-6 fps made a two-frame clip last 11 days (terabytes once resampled).
+        for fps in [0.0, -30.0, f64::NAN, f64::INFINITY, 1e-6, 1e300] {
+            let mut c = clip(2);
+            c.fps = fps;
+            let e = c.validate().unwrap_err();
+            assert!(matches!(e, ClipError::BadFps { .. }), "{fps}: {e}");
+            assert!(e.to_string().contains("accepted are 0.1 to 10000"), "{e}");
+        }
+        for fps in [0.1, 24.0, 10_000.0] {
+            let mut c = clip(2);
+            c.fps = fps;
+            assert!(c.validate().is_ok(), "{fps}");
         }
     }
 

@@ -153,7 +153,7 @@ pub enum KeypointScale {
 /// Human keypoints over time. See the [module docs](self) for the frame, scale and gaps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KeypointClip {
-    /// Frames per second (> 0).
+    /// Frames per second, in [`crate::limits::FPS_RANGE`].
     pub fps: f64,
     /// `frames × BODY_POINT_COUNT × 3` body points \[m\], row-major by frame, [`BodyPoint`] order.
     pub body: Vec<f64>,
@@ -245,10 +245,10 @@ impl KeypointClip {
         .norm()
     }
 
-    /// Checks the frame rate, the array lengths, finite values, at least two frames and a hand
-    /// in at least one frame.
+    /// Checks the frame rate ([`crate::limits::FPS_RANGE`]), the array lengths, finite values, at
+    /// least two frames and a hand in at least one frame.
     pub fn validate(&self) -> Result<(), KeypointClipError> {
-        if !(self.fps.is_finite() && self.fps > 0.0) {
+        if crate::limits::check_fps("fps", self.fps).is_err() {
             return Err(ClipError::BadFps { fps: self.fps }.into());
         }
         let frames = self.frames();

@@ -218,6 +218,14 @@ pub enum BodyRetargetError {
         /// Gauss–Newton iterations spent.
         iterations: usize,
     },
+    /// The clip at the control rate would have more frames than
+    /// [`signbot_core::limits::MAX_FRAMES`] (a long clip at an absurdly low frame rate):
+    /// refused before anything is allocated for them.
+    #[error("{detail}")]
+    TooManyFrames {
+        /// The duration, the rate and the frames they make.
+        detail: String,
+    },
     /// The human pose could not be evaluated.
     #[error("human skeleton: {source}")]
     Skeleton {

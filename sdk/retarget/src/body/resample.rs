@@ -86,6 +86,9 @@ pub fn retarget_clip_with_hands(
     let dt = 1.0 / hz;
     let frames_in = clip.frames();
     let last_time = (frames_in - 1) as f64 / clip.fps;
+    // Bounded before anything is allocated for them (one control tick more than the span).
+    signbot_core::limits::frames_for("the clip at the control rate", last_time + dt, hz)
+        .map_err(|detail| BodyRetargetError::TooManyFrames { detail })?;
     let frames = (last_time * hz + 1e-9).floor() as usize + 1;
     let keypoint_count = spec.keypoints().len();
     let mut q = Vec::with_capacity(frames * dof);
@@ -218,4 +221,55 @@ fn quat_from_vector(v: &[f64]) -> [f64; 4] {
         half.sin() / angle
     };
     [half.cos(), v.x * k, v.y * k, v.z * k]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn h1() -> EmbodimentSpec {
+        EmbodimentSpec::from_manifest_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../embodiments/h1/h1.toml"
+        ))
+        .unwrap()
+    }
+
+    fn clip(frames: usize, fps: f64) -> SmplxClip {
+        SmplxClip {
+            fps,
+            poses: vec![0.0; frames * POSE_VALUES],
+            trans: vec![0.0; frames * 3],
+            betas: vec![],
+            flat_hand_mean: true,
+            text: None,
+        }
+    }
+
+    #[test]
+    fn a_clip_at_an_absurd_frame_rate_is_refused_before_resampling() {
+        // 1e-6 fps: two frames 11.6 days apart, 50 million control ticks (it aborted).
+        let e = retarget_clip(
+            &h1(),
+            &HumanSkeleton::default_adult(),
+            &clip(2, 1e-6),
+            &BodyRetargetOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, BodyRetargetError::InvalidClip { .. }), "{e}");
+    }
+
+    #[test]
+    fn a_clip_longer_than_the_frame_limit_at_the_control_rate_is_refused() {
+        // 4001 frames at 0.1 fps: 40 000 s, 2 million and one ticks at 50 Hz.
+        let e = retarget_clip(
+            &h1(),
+            &HumanSkeleton::default_adult(),
+            &clip(4001, 0.1),
+            &BodyRetargetOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, BodyRetargetError::TooManyFrames { .. }), "{e}");
+        assert!(e.to_string().contains("over the limit of 2000000"), "{e}");
+    }
 }

@@ -215,6 +215,13 @@ pub enum KeypointRetargetError {
         #[source]
         source: KeypointClipError,
     },
+    /// The clip at the control rate would have more frames than
+    /// [`signbot_core::limits::MAX_FRAMES`]: refused before anything is allocated for them.
+    #[error("{detail}")]
+    TooManyFrames {
+        /// The duration, the rate and the frames they make.
+        detail: String,
+    },
     /// Nothing of the embodiment can be driven by keypoints (with the options given).
     #[error(
         "embodiment '{embodiment}' has nothing to retarget keypoints onto: no [[retarget.hand]] \
@@ -291,7 +298,8 @@ pub fn retarget_keypoints(
     let model = spec.model();
     let (qo, dof) = (model.q_offset(), model.dof());
     let hz = spec.rates().control_hz;
-    let frames = output_frames(clip, hz);
+    let frames = output_frames(clip, hz)
+        .map_err(|detail| KeypointRetargetError::TooManyFrames { detail })?;
     let samples: Vec<KeypointSample> = (0..frames).map(|k| sample(clip, k as f64 / hz)).collect();
     let default_q = spec.default_configuration();
 

@@ -65,9 +65,15 @@ pub(super) fn sample(clip: &KeypointClip, time: f64) -> KeypointSample {
 
 /// Output frames of a clip at `hz`: every `1/hz` from 0 up to the last source frame's time, as
 /// the SMPL-X path resamples ([`crate::body::retarget_clip`]).
-pub(super) fn output_frames(clip: &KeypointClip, hz: f64) -> usize {
+pub(super) fn output_frames(clip: &KeypointClip, hz: f64) -> Result<usize, String> {
     let last_time = (clip.frames() - 1) as f64 / clip.fps;
-    (last_time * hz + 1e-9).floor() as usize + 1
+    // Bounded before anything is allocated for them (one control tick more than the span).
+    signbot_core::limits::frames_for(
+        "the keypoint clip at the control rate",
+        last_time + 1.0 / hz,
+        hz,
+    )?;
+    Ok((last_time * hz + 1e-9).floor() as usize + 1)
 }
 
 #[cfg(test)]
@@ -105,7 +111,15 @@ mod tests {
             end.point(BodyPoint::LeftWrist),
             c.body_point(2, BodyPoint::LeftWrist)
         );
-        assert_eq!(output_frames(&c, 50.0), 11);
+        assert_eq!(output_frames(&c, 50.0), Ok(11));
+    }
+
+    #[test]
+    fn output_frames_past_the_frame_limit_are_refused() {
+        // 0.2 s at 20 MHz: 4 million frames, over MAX_FRAMES (2 million).
+        let c = clip(3);
+        let e = output_frames(&c, 2e7).unwrap_err();
+        assert!(e.contains("over the limit of 2000000"), "{e}");
     }
 
     #[test]
