@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use signbot::plugin::{discover, Plugin, PluginKind};
+use signbot::plugin::{Plugin, PluginKind};
 use signbot::sim::reference::ReferenceBackend;
 use signbot::sim::PhysicsBackend;
 
@@ -30,7 +30,7 @@ pub(crate) fn resolve(
         "mujoco" => return Ok(Box::new(signbot_backend_mujoco::MujocoBackend)),
         _ => {}
     }
-    let found = discover(plugins);
+    let found = crate::plugins_cmd::discover_warning(plugins);
     let plugin = found
         .find(PluginKind::Backend, target)
         .map_err(|e| format!("{e}; built-in backends: {}", STATIC.join(", ")))?;

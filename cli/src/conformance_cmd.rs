@@ -7,7 +7,7 @@ use signbot_conformance::{
     markdown_table, run_embodiment_cases, run_physics_cases, CaseResult, Check, Report,
 };
 
-use crate::{backends, embodiment_cmd};
+use crate::{backends, builtin, embodiment_cmd};
 
 /// What `conformance` was asked to do.
 #[derive(Debug, clap::Args)]
@@ -58,6 +58,103 @@ pub(crate) fn worker(args: &WorkerArgs, plugins: &[PathBuf]) -> Result<(), Strin
     Ok(())
 }
 
+/// The name and meaning of signal `signal` in this platform's numbering, if it is a common one.
+#[cfg(unix)]
+fn signal_name(signal: i32) -> Option<(&'static str, &'static str)> {
+    // The numbers POSIX systems share; SIGBUS, SIGUSR1, SIGUSR2 and SIGSYS differ between Linux
+    // and the BSDs (macOS).
+    let common = match signal {
+        1 => Some(("SIGHUP", "hang-up")),
+        2 => Some(("SIGINT", "interrupted")),
+        3 => Some(("SIGQUIT", "quit")),
+        4 => Some(("SIGILL", "illegal instruction")),
+        5 => Some(("SIGTRAP", "trace trap")),
+        6 => Some(("SIGABRT", "aborted")),
+        8 => Some(("SIGFPE", "arithmetic exception")),
+        9 => Some(("SIGKILL", "killed, e.g. by the out-of-memory killer")),
+        11 => Some(("SIGSEGV", "segmentation fault: an invalid memory access")),
+        13 => Some(("SIGPIPE", "broken pipe")),
+        14 => Some(("SIGALRM", "alarm clock")),
+        15 => Some(("SIGTERM", "terminated")),
+        24 => Some(("SIGXCPU", "CPU time limit exceeded")),
+        25 => Some(("SIGXFSZ", "file size limit exceeded")),
+        _ => None,
+    };
+    const BUS: (&str, &str) = (
+        "SIGBUS",
+        "bus error: a mapped page without backing, e.g. of a truncated library",
+    );
+    common.or(if cfg!(any(target_os = "linux", target_os = "android")) {
+        match signal {
+            7 => Some(BUS),
+            10 => Some(("SIGUSR1", "user signal 1")),
+            12 => Some(("SIGUSR2", "user signal 2")),
+            31 => Some(("SIGSYS", "bad system call")),
+            _ => None,
+        }
+    } else {
+        match signal {
+            10 => Some(BUS),
+            12 => Some(("SIGSYS", "bad system call")),
+            30 => Some(("SIGUSR1", "user signal 1")),
+            31 => Some(("SIGUSR2", "user signal 2")),
+            _ => None,
+        }
+    })
+}
+
+/// How a child process that did not succeed ended: its exit code, or the signal that killed it.
+fn how_it_ended(status: std::process::ExitStatus) -> String {
+    if let Some(code) = status.code() {
+        return format!("exit code {code}");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if let Some(signal) = status.signal() {
+            let core = if status.core_dumped() {
+                ", core dumped"
+            } else {
+                ""
+            };
+            return match signal_name(signal) {
+                Some((name, meaning)) => format!("signal {signal} ({name}, {meaning}{core})"),
+                None => format!("signal {signal} (unnamed here{core})"),
+            };
+        }
+    }
+    format!("{status} (no exit code)")
+}
+
+/// Loads every `--embodiment` once here, before any backend runs: an unknown name or a bad
+/// manifest is the command's error, not a failure of every backend's process.
+fn check_embodiments(embodiments: &[String], plugins: &[PathBuf]) -> Result<(), String> {
+    for target in embodiments {
+        if let Err(e) = embodiment_cmd::load(plugins, target) {
+            let path = Path::new(target);
+            if path.exists() || target.ends_with(".toml") || builtin::find(target).is_some() {
+                return Err(format!("--embodiment {target}: {e}"));
+            }
+            let mut known: Vec<String> = builtin::ALL.iter().map(|b| b.name.to_owned()).collect();
+            for plugin in &crate::plugins_cmd::discover_warning(plugins).plugins {
+                if plugin.info().kind != signbot::plugin::PluginKind::Embodiment {
+                    continue;
+                }
+                for spec in plugin.embodiments().unwrap_or_default() {
+                    if !known.iter().any(|k| k == spec.name()) {
+                        known.push(spec.name().to_owned());
+                    }
+                }
+            }
+            return Err(format!(
+                "unknown embodiment '{target}' (known: {}; or give a manifest file)",
+                known.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A report for a backend whose process did not produce one.
 fn died(backend: &str, why: String) -> Report {
     Report {
@@ -96,15 +193,16 @@ fn run_child(backend: &str, embodiments: &[String], plugins: &[PathBuf]) -> Repo
     };
     let stderr = String::from_utf8_lossy(&output.stderr);
     if !output.status.success() {
-        let how = match output.status.code() {
-            Some(code) => format!("exit code {code}"),
-            None => "killed by a signal (the backend aborted)".to_owned(),
+        let how = how_it_ended(output.status);
+        // Its last three lines of stderr, in order.
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+        let tail = lines[lines.len().saturating_sub(3)..].join(" / ");
+        let why = if tail.is_empty() {
+            format!("the backend's process ended with {how} and printed nothing on stderr")
+        } else {
+            format!("the backend's process ended with {how}: {tail}")
         };
-        let tail: String = stderr.lines().rev().take(3).collect::<Vec<_>>().join(" / ");
-        return died(
-            backend,
-            format!("the backend's process ended with {how}: {tail}"),
-        );
+        return died(backend, why);
     }
     let stdout = String::from_utf8_lossy(&output.stdout);
     match stdout.lines().last().map(serde_json::from_str::<Report>) {
@@ -138,11 +236,31 @@ fn print_report(report: &Report) {
     );
 }
 
+/// Checks `--json FILE` and `--markdown FILE` before the suite runs: a bad one fails now, not
+/// after every backend's cases; neither may be an input (a manifest, a plugin) or the other.
+fn check_outputs(args: &ConformanceArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    let mut inputs: Vec<&Path> = args.backends.iter().map(Path::new).collect();
+    inputs.extend(args.embodiments.iter().map(Path::new));
+    inputs.extend(plugins.iter().map(PathBuf::as_path));
+    let mut outputs = Vec::new();
+    if let Some(path) = args.json.as_deref().filter(|p| *p != Path::new("-")) {
+        crate::files::check_output_file("--json", path, &inputs)?;
+        outputs.push(path);
+    }
+    if let Some(path) = args.markdown.as_deref() {
+        crate::files::check_output_file("--markdown", path, &inputs)?;
+        outputs.push(path);
+    }
+    signbot::fs::check_distinct_outputs(&outputs).map_err(|e| e.to_string())
+}
+
 pub(crate) fn run(args: &ConformanceArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    check_outputs(args, plugins)?;
     let (backends, embodiments) = (&args.backends, &args.embodiments);
     let (json, markdown) = (args.json.as_deref(), args.markdown.as_deref());
     // `--json -`: the JSON document is the only thing on stdout.
     let json_to_stdout = json.is_some_and(|p| p == Path::new("-"));
+    check_embodiments(embodiments, plugins)?;
     let bar = crate::progress_bar(
         backends.len() as u64,
         "{elapsed_precise} [{bar:30}] {pos}/{len} backends  {msg}",

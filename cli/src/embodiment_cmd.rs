@@ -94,9 +94,10 @@ pub(crate) fn run(command: &EmbodimentCommand, plugins: &[PathBuf]) -> Result<()
     }
 }
 
-/// Embodiments from plugins (`--plugin`, SIGNBOT_PLUGIN_PATH), skipping names already built in.
+/// Embodiments from plugins (`--plugin`, SIGNBOT_PLUGIN_PATH), skipping names already built in;
+/// libraries that cannot be loaded are warned about and skipped.
 fn plugin_embodiments(explicit: &[PathBuf]) -> Vec<(String, EmbodimentSpec)> {
-    let found = signbot::plugin::discover(explicit);
+    let found = crate::plugins_cmd::discover_warning(explicit);
     let mut out = Vec::new();
     for plugin in &found.plugins {
         if plugin.info().kind != signbot::plugin::PluginKind::Embodiment {
@@ -306,11 +307,20 @@ fn new(args: &NewArgs) -> Result<(), String> {
     } else {
         BaseJoint::Floating
     };
+    if let Some(name) = &args.name {
+        check_name(name).map_err(|why| format!("--name '{}' {why}", name.escape_default()))?;
+    }
+    crate::files::check_output_dir("--out", out_dir, &[], &[urdf])?;
     let model = RobotModel::from_urdf_file(urdf, base).map_err(|e| e.to_string())?;
-    let name = args.name.as_deref().unwrap_or(model.name()).to_owned();
+    let name = match &args.name {
+        Some(name) => name.clone(),
+        None => name_from_urdf(model.name())?,
+    };
+    let file_name = format!("{name}.toml");
+    crate::files::check_output_dir("--out", out_dir, &[&file_name], &[urdf])?;
+    let target = out_dir.join(file_name);
     std::fs::create_dir_all(out_dir)
         .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let target = out_dir.join(format!("{name}.toml"));
     if target.exists() && !args.force {
         return Err(format!(
             "{} exists; pass --force to overwrite it",
@@ -342,6 +352,74 @@ fn new(args: &NewArgs) -> Result<(), String> {
         stdoutln!("next: {next}");
     }
     Ok(())
+}
+
+/// Longest embodiment name accepted (it is a file stem and a table key).
+const MAX_NAME_LEN: usize = 64;
+
+/// Why `name` is no embodiment name, if it is not: the manifest is written to `<name>.toml`
+/// inside `--out`, so a separator or `..` would write elsewhere and a leading dot would hide it.
+/// Accepted: 1 to 64 ASCII letters, digits, `_`, `-` and `.`, starting with a letter or digit,
+/// without `..`.
+fn check_name(name: &str) -> Result<(), String> {
+    let expected = "expected 1 to 64 ASCII letters, digits, '_', '-' or '.', starting with a letter or digit (e.g. my_robot)";
+    if name.is_empty() {
+        return Err(format!("is empty; {expected}"));
+    }
+    if name.len() > MAX_NAME_LEN {
+        return Err(format!("is {} characters long; {expected}", name.len()));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
+    {
+        let what = if c == '/' || c == '\\' {
+            "a path separator".to_owned()
+        } else {
+            format!("'{}'", c.escape_default())
+        };
+        return Err(format!("holds {what}; {expected}"));
+    }
+    if !name.starts_with(|c: char| c.is_ascii_alphanumeric()) {
+        return Err(format!("does not start with a letter or digit; {expected}"));
+    }
+    if name.contains("..") {
+        return Err(format!("holds '..'; {expected}"));
+    }
+    Ok(())
+}
+
+/// The embodiment name made of a URDF's robot name: as is when it is a valid name
+/// ([`check_name`]), else each run of other characters turned into one `_`, the ends trimmed,
+/// with a notice on stderr saying so (the URDF is the user's, `--name` the way to choose).
+fn name_from_urdf(robot: &str) -> Result<String, String> {
+    if check_name(robot).is_ok() {
+        return Ok(robot.to_owned());
+    }
+    let mut safe = String::new();
+    for c in robot.chars() {
+        if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+            safe.push(c);
+        } else if !safe.ends_with('_') {
+            safe.push('_');
+        }
+    }
+    let safe: String = safe
+        .trim_matches(|c| c == '_' || c == '-')
+        .chars()
+        .take(MAX_NAME_LEN)
+        .collect();
+    if check_name(&safe).is_err() {
+        return Err(format!(
+            "the URDF's robot name '{}' gives no usable file name; give one with --name",
+            robot.escape_default()
+        ));
+    }
+    eprintln!(
+        "notice: the URDF's robot name '{}' is not a safe file name; the embodiment is named '{safe}' (give --name to choose another)",
+        robot.escape_default()
+    );
+    Ok(safe)
 }
 
 /// `to` relative to the directory `from` (both made absolute first).

@@ -1,8 +1,31 @@
 //! `signbot plugins list | inspect`.
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
-use signbot::plugin::{discover, Plugin, PluginInfo, PluginKind};
+use signbot::plugin::{discover, Discovery, Plugin, PluginError, PluginInfo, PluginKind};
+
+/// Finds the plugins (`--plugin`, SIGNBOT_PLUGIN_PATH, beside this executable) and warns on
+/// stderr about every library that was skipped (truncated, foreign, a bad descriptor, a second
+/// plugin of one name), each once per process however often the plugins are searched. A bad
+/// file on the search path is never fatal to the commands that only look for plugins.
+pub(crate) fn discover_warning(explicit: &[PathBuf]) -> Discovery {
+    static WARNED: Mutex<Option<HashSet<String>>> = Mutex::new(None);
+    let found = discover(explicit);
+    let mut warned = WARNED.lock().unwrap_or_else(|e| e.into_inner());
+    let warned = warned.get_or_insert_with(HashSet::new);
+    for problem in &found.problems {
+        let line = match problem {
+            PluginError::DuplicateName { .. } => format!("{problem}; the first one is used"),
+            _ => format!("{problem}; skipped"),
+        };
+        if warned.insert(line.clone()) {
+            eprintln!("warning: {line}");
+        }
+    }
+    found
+}
 
 fn info_json(info: &PluginInfo) -> serde_json::Value {
     serde_json::json!({
@@ -60,10 +83,7 @@ fn pretty(value: &serde_json::Value) -> String {
 }
 
 fn list(explicit: &[PathBuf], json: bool) -> Result<(), String> {
-    let found = discover(explicit);
-    for problem in &found.problems {
-        eprintln!("warning: {problem}");
-    }
+    let found = discover_warning(explicit);
     if json {
         let list: Vec<_> = found.plugins.iter().map(|p| info_json(p.info())).collect();
         stdoutln!(
@@ -107,7 +127,7 @@ fn list(explicit: &[PathBuf], json: bool) -> Result<(), String> {
     if found
         .problems
         .iter()
-        .any(|p| matches!(p, signbot::plugin::PluginError::DuplicateName { .. }))
+        .any(|p| matches!(p, PluginError::DuplicateName { .. }))
     {
         return Err("two plugins have the same name; remove one from the search path".into());
     }

@@ -14,7 +14,8 @@ pub const PLUGIN_PATH_ENV: &str = "SIGNBOT_PLUGIN_PATH";
 pub struct Discovery {
     /// Loaded plugins, unique by name (the first found wins).
     pub plugins: Vec<Plugin>,
-    /// Libraries that are not usable plugins, and name clashes.
+    /// Libraries that are not usable plugins (skipped), and name clashes (the later one
+    /// skipped); each names its file.
     pub problems: Vec<PluginError>,
     /// The places searched, in order.
     pub searched: Vec<PathBuf>,
@@ -89,8 +90,11 @@ pub fn env_plugin_paths() -> Vec<PathBuf> {
 }
 
 /// Loads every plugin from `explicit` (files that must be plugins), then the search path, then
-/// the workspace's own build directory. In the search places, libraries that are not signbot
-/// plugins are skipped silently; every other failure is reported in `problems`.
+/// the workspace's own build directory. Never fails as a whole: in the search places, libraries
+/// that are not signbot plugins (no entry symbol) are skipped silently; every other library that
+/// cannot be loaded (truncated, foreign, not a library, a bad descriptor, a second plugin of one
+/// name) is skipped and reported in `problems`, each error naming its file, for the caller to
+/// warn about.
 pub fn discover(explicit: &[PathBuf]) -> Discovery {
     let mut found = Discovery::default();
     let mut by_name: HashMap<String, PathBuf> = HashMap::new();

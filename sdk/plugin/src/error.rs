@@ -24,6 +24,21 @@ pub enum PluginError {
         /// The loader's message.
         message: String,
     },
+    /// The library file is shorter than its own headers say (a partial copy, download or
+    /// build): loading it would map pages past the end of the file and kill the process with
+    /// SIGBUS, so it is refused before the dynamic loader sees it.
+    #[error("plugin {path} is not a loadable shared library: truncated: {what} ends at byte {end}, file is {size} bytes")]
+    Truncated {
+        /// The path.
+        path: PathBuf,
+        /// The part of the file that reaches past its end (a header table, a segment, a
+        /// section).
+        what: String,
+        /// The byte where that part ends.
+        end: u64,
+        /// The file's length in bytes.
+        size: u64,
+    },
     /// The library has no `signbot_plugin_entry` symbol.
     #[error("{path} is not a signbot plugin: it exports no `signbot_plugin_entry` symbol")]
     MissingEntry {

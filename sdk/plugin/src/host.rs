@@ -140,12 +140,19 @@ unsafe fn descriptor_str(path: &Path, field: &str, s: SbStr) -> Result<String, P
 impl Plugin {
     /// Loads a plugin library and checks its descriptor (magic, ABI major, sizes, kind) before
     /// calling anything else in it.
+    ///
+    /// Before the dynamic loader sees the file, it must be a regular file and, on Linux, a
+    /// complete ELF shared object for this machine: a foreign file is
+    /// [`PluginError::NotALibrary`], one shorter than its headers say is
+    /// [`PluginError::Truncated`] (loading it would end the process with SIGBUS).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, PluginError> {
         let path = path.as_ref();
         let path = std::fs::canonicalize(path).map_err(|source| PluginError::Io {
             path: path.to_owned(),
             source,
         })?;
+        // A truncated or foreign file would crash the dynamic loader (SIGBUS): check it first.
+        check_library_file(&path)?;
         // SAFETY: loading a library runs its initializers. Plugins are native code the user
         // chose to load; that trust is inherent to any native plugin system.
         let library = unsafe { Library::new(&path) }.map_err(|e| PluginError::NotALibrary {
@@ -898,5 +905,471 @@ impl Generator for DynCerebralPart {
             })?;
             Ok(clip)
         })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checking the file before the dynamic loader maps it
+
+/// Checks, before `dlopen`, that `path` is a regular, complete shared library for this machine.
+///
+/// The dynamic loader maps a library's segments as its headers describe them; a segment that
+/// lies past the end of a truncated file is mapped anyway, and the first touch of it kills the
+/// process with SIGBUS, before any error could be returned. So the headers are read here (with
+/// small bounded reads, never the whole file) and checked against the file's length. On Linux
+/// the file must be an ELF shared object (`ET_DYN`) of this host's class, byte order and
+/// machine; elsewhere only the regular-file and non-empty checks apply.
+fn check_library_file(path: &Path) -> Result<(), PluginError> {
+    let not_a_library = |message: String| PluginError::NotALibrary {
+        path: path.to_owned(),
+        message,
+    };
+    let io = |source: std::io::Error| PluginError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    // The metadata first: opening a FIFO or a device could block or have effects.
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file"
+        };
+        return Err(not_a_library(format!("it is {what}")));
+    }
+    if meta.len() == 0 {
+        return Err(not_a_library("the file is empty (0 bytes)".into()));
+    }
+    #[cfg(target_os = "linux")]
+    {
+        let file = std::fs::File::open(path).map_err(io)?;
+        // The length of the file opened, which may have changed since the metadata was read.
+        let size = file.metadata().map_err(io)?.len();
+        elf::check(path, &file, size)?;
+    }
+    Ok(())
+}
+
+/// The few ELF header fields the check needs (the ELF gABI; `<elf.h>`).
+#[cfg(target_os = "linux")]
+mod elf {
+    use std::fs::File;
+    use std::os::unix::fs::FileExt;
+    use std::path::Path;
+
+    use crate::PluginError;
+
+    const MAGIC: [u8; 4] = [0x7f, b'E', b'L', b'F'];
+    const CLASS_32: u8 = 1;
+    const CLASS_64: u8 = 2;
+    const DATA_LE: u8 = 1;
+    const DATA_BE: u8 = 2;
+    const ET_DYN: u16 = 3;
+    const PT_NULL: u32 = 0;
+    const PT_LOAD: u32 = 1;
+    const SHT_NULL: u32 = 0;
+    const SHT_NOBITS: u32 = 8;
+    /// `e_phnum` saying the real count is in section 0's `sh_info`.
+    const PN_XNUM: u16 = 0xffff;
+    /// More header entries than any real library has: refuse rather than read megabytes.
+    const MAX_ENTRIES: u64 = 1 << 16;
+
+    /// This host's class, byte order and machine.
+    const HOST_CLASS: u8 = if cfg!(target_pointer_width = "64") {
+        CLASS_64
+    } else {
+        CLASS_32
+    };
+    const HOST_DATA: u8 = if cfg!(target_endian = "little") {
+        DATA_LE
+    } else {
+        DATA_BE
+    };
+    const HOST_MACHINE: Option<u16> = if cfg!(target_arch = "x86_64") {
+        Some(62)
+    } else if cfg!(target_arch = "aarch64") {
+        Some(183)
+    } else if cfg!(target_arch = "x86") {
+        Some(3)
+    } else if cfg!(target_arch = "arm") {
+        Some(40)
+    } else if cfg!(any(target_arch = "riscv64", target_arch = "riscv32")) {
+        Some(243)
+    } else if cfg!(target_arch = "powerpc64") {
+        Some(21)
+    } else if cfg!(target_arch = "powerpc") {
+        Some(20)
+    } else if cfg!(target_arch = "s390x") {
+        Some(22)
+    } else if cfg!(target_arch = "loongarch64") {
+        Some(258)
+    } else if cfg!(any(target_arch = "mips", target_arch = "mips64")) {
+        Some(8)
+    } else {
+        // Unknown to this table: the dynamic loader checks the machine itself.
+        None
+    };
+
+    fn machine_name(machine: u16) -> &'static str {
+        match machine {
+            3 => "x86",
+            8 => "mips",
+            20 => "powerpc",
+            21 => "powerpc64",
+            22 => "s390x",
+            40 => "arm",
+            62 => "x86_64",
+            183 => "aarch64",
+            243 => "riscv",
+            258 => "loongarch",
+            _ => "another machine",
+        }
+    }
+
+    /// Reads fields of the file's headers: bounded reads at given offsets, in the file's byte
+    /// order and class.
+    struct Reader<'a> {
+        path: &'a Path,
+        file: &'a File,
+        size: u64,
+        big_endian: bool,
+        is_64: bool,
+    }
+
+    impl Reader<'_> {
+        fn truncated(&self, what: String, end: u64) -> PluginError {
+            PluginError::Truncated {
+                path: self.path.to_owned(),
+                what,
+                end,
+                size: self.size,
+            }
+        }
+
+        fn malformed(&self, detail: String) -> PluginError {
+            PluginError::NotALibrary {
+                path: self.path.to_owned(),
+                message: format!("malformed ELF file: {detail}"),
+            }
+        }
+
+        /// `len` bytes at `offset`; the caller has checked they lie within the file.
+        fn bytes(&self, offset: u64, len: usize) -> Result<Vec<u8>, PluginError> {
+            let mut buf = vec![0; len];
+            self.file
+                .read_exact_at(&mut buf, offset)
+                .map_err(|source| PluginError::Io {
+                    path: self.path.to_owned(),
+                    source,
+                })?;
+            Ok(buf)
+        }
+
+        fn u16(&self, b: &[u8], at: usize) -> u16 {
+            let a = [b[at], b[at + 1]];
+            if self.big_endian {
+                u16::from_be_bytes(a)
+            } else {
+                u16::from_le_bytes(a)
+            }
+        }
+
+        fn u32(&self, b: &[u8], at: usize) -> u32 {
+            let a = [b[at], b[at + 1], b[at + 2], b[at + 3]];
+            if self.big_endian {
+                u32::from_be_bytes(a)
+            } else {
+                u32::from_le_bytes(a)
+            }
+        }
+
+        fn u64(&self, b: &[u8], at: usize) -> u64 {
+            let mut a = [0; 8];
+            a.copy_from_slice(&b[at..at + 8]);
+            if self.big_endian {
+                u64::from_be_bytes(a)
+            } else {
+                u64::from_le_bytes(a)
+            }
+        }
+
+        /// A word: 8 bytes in a 64-bit file, 4 in a 32-bit one.
+        fn word(&self, b: &[u8], at: usize) -> u64 {
+            if self.is_64 {
+                self.u64(b, at)
+            } else {
+                u64::from(self.u32(b, at))
+            }
+        }
+
+        /// The size of a section header.
+        fn sh_min(&self) -> u16 {
+            if self.is_64 {
+                64
+            } else {
+                40
+            }
+        }
+
+        /// The offset of `sh_size` in a section header.
+        fn sh_size_at(&self) -> usize {
+            if self.is_64 {
+                32
+            } else {
+                20
+            }
+        }
+
+        /// The end of `what`, `offset + len`, checked against the file's length.
+        fn within(
+            &self,
+            what: impl Fn() -> String,
+            offset: u64,
+            len: u64,
+        ) -> Result<u64, PluginError> {
+            match offset.checked_add(len) {
+                Some(end) if end <= self.size => Ok(end),
+                Some(end) => Err(self.truncated(what(), end)),
+                None => Err(self.malformed(format!(
+                    "{} has an impossible offset {offset} and length {len}",
+                    what()
+                ))),
+            }
+        }
+
+        /// Reads a table of `count` entries of `entsize` bytes (at least `min_entsize`) at
+        /// `offset`, after checking it lies within the file.
+        fn table(
+            &self,
+            what: &str,
+            offset: u64,
+            count: u64,
+            entsize: u16,
+            min_entsize: u16,
+        ) -> Result<Vec<u8>, PluginError> {
+            if count == 0 {
+                return Ok(Vec::new());
+            }
+            if entsize < min_entsize {
+                return Err(self.malformed(format!(
+                    "its {what} entries are {entsize} bytes, at least {min_entsize} are needed"
+                )));
+            }
+            if count > MAX_ENTRIES {
+                return Err(self.malformed(format!("its {what} claims {count} entries")));
+            }
+            let len = count * u64::from(entsize);
+            self.within(|| what.to_owned(), offset, len)?;
+            self.bytes(offset, len as usize)
+        }
+    }
+
+    /// The ELF checks of [`super::check_library_file`]: identification, header, then every
+    /// program and section header against the file's length.
+    pub(super) fn check(path: &Path, file: &File, size: u64) -> Result<(), PluginError> {
+        let not_a_library = |message: String| PluginError::NotALibrary {
+            path: path.to_owned(),
+            message,
+        };
+        let mut r = Reader {
+            path,
+            file,
+            size,
+            big_endian: false,
+            is_64: true,
+        };
+        let ident = r.bytes(0, size.min(16) as usize)?;
+        let head = &ident[..ident.len().min(4)];
+        if head != &MAGIC[..head.len()] {
+            let shown: Vec<String> = head.iter().map(|b| format!("{b:02x}")).collect();
+            return Err(not_a_library(format!(
+                "not an ELF file (it starts with bytes {}; an ELF file starts with 7f 45 4c 46)",
+                shown.join(" ")
+            )));
+        }
+        if size < 16 {
+            return Err(r.truncated("the ELF identification".into(), 16));
+        }
+        let (class, data) = (ident[4], ident[5]);
+        match class {
+            CLASS_32 | CLASS_64 => {}
+            other => return Err(r.malformed(format!("unknown ELF class {other}"))),
+        }
+        match data {
+            DATA_LE | DATA_BE => {}
+            other => return Err(r.malformed(format!("unknown ELF byte order {other}"))),
+        }
+        let bits = |c: u8| if c == CLASS_64 { 64 } else { 32 };
+        if class != HOST_CLASS {
+            return Err(not_a_library(format!(
+                "a {}-bit ELF file, this host loads {}-bit libraries",
+                bits(class),
+                bits(HOST_CLASS)
+            )));
+        }
+        let order = |d: u8| if d == DATA_LE { "little" } else { "big" };
+        if data != HOST_DATA {
+            return Err(not_a_library(format!(
+                "a {}-endian ELF file, this host is {}-endian",
+                order(data),
+                order(HOST_DATA)
+            )));
+        }
+        r.big_endian = data == DATA_BE;
+        r.is_64 = class == CLASS_64;
+        let ehsize: u64 = if r.is_64 { 64 } else { 52 };
+        r.within(|| "the ELF header".into(), 0, ehsize)?;
+        let h = r.bytes(0, ehsize as usize)?;
+        let e_type = r.u16(&h, 16);
+        if e_type != ET_DYN {
+            let what = match e_type {
+                1 => "a relocatable object file (.o)",
+                2 => "an executable",
+                4 => "a core dump",
+                _ => "an ELF file of an unknown type",
+            };
+            return Err(not_a_library(format!(
+                "{what} (ELF type {e_type}), not a shared library"
+            )));
+        }
+        let machine = r.u16(&h, 18);
+        if let Some(host) = HOST_MACHINE {
+            if machine != host {
+                return Err(not_a_library(format!(
+                    "built for {} (ELF machine {machine}), this host is {} (ELF machine {host})",
+                    machine_name(machine),
+                    machine_name(host)
+                )));
+            }
+        }
+        // Offsets of e_phoff, e_shoff, e_phentsize, e_phnum, e_shentsize, e_shnum, e_shstrndx.
+        let (phoff, shoff, at16) = if r.is_64 {
+            (r.u64(&h, 32), r.u64(&h, 40), 54)
+        } else {
+            (u64::from(r.u32(&h, 28)), u64::from(r.u32(&h, 32)), 42)
+        };
+        let mut t = Tables {
+            phoff,
+            phentsize: r.u16(&h, at16),
+            phnum: u64::from(r.u16(&h, at16 + 2)),
+            shoff,
+            shentsize: r.u16(&h, at16 + 4),
+            shnum: u64::from(r.u16(&h, at16 + 6)),
+            shstrndx: r.u16(&h, at16 + 8),
+        };
+        // Extended numbering: the real counts sit in section 0.
+        if t.shoff != 0 && (t.shnum == 0 || t.phnum == u64::from(PN_XNUM)) {
+            let first = r.table("section header table", t.shoff, 1, t.shentsize, r.sh_min())?;
+            if t.shnum == 0 {
+                t.shnum = r.word(&first, r.sh_size_at());
+            }
+            if t.phnum == u64::from(PN_XNUM) {
+                t.phnum = u64::from(r.u32(&first, if r.is_64 { 44 } else { 28 }));
+            }
+        }
+        check_segments(&r, &t)?;
+        check_sections(&r, &t)
+    }
+
+    /// Where the header tables are, from the ELF header.
+    struct Tables {
+        phoff: u64,
+        phentsize: u16,
+        phnum: u64,
+        shoff: u64,
+        shentsize: u16,
+        shnum: u64,
+        shstrndx: u16,
+    }
+
+    /// Program headers: every segment the loader may map must lie within the file.
+    fn check_segments(r: &Reader<'_>, t: &Tables) -> Result<(), PluginError> {
+        let ph_min = if r.is_64 { 56 } else { 32 };
+        let phs = r.table(
+            "program header table",
+            t.phoff,
+            t.phnum,
+            t.phentsize,
+            ph_min,
+        )?;
+        let mut loads = 0;
+        for (i, ph) in phs.chunks_exact(usize::from(t.phentsize)).enumerate() {
+            let p_type = r.u32(ph, 0);
+            let (p_offset, p_filesz) = if r.is_64 {
+                (r.u64(ph, 8), r.u64(ph, 32))
+            } else {
+                (u64::from(r.u32(ph, 4)), u64::from(r.u32(ph, 16)))
+            };
+            if p_type == PT_NULL {
+                continue;
+            }
+            if p_type == PT_LOAD {
+                loads += 1;
+            }
+            let kind = if p_type == PT_LOAD {
+                " (PT_LOAD)".to_owned()
+            } else {
+                format!(" (type {p_type:#x})")
+            };
+            r.within(|| format!("segment {i}{kind}"), p_offset, p_filesz)?;
+        }
+        if loads == 0 {
+            return Err(r.malformed("it has no loadable segment".into()));
+        }
+        Ok(())
+    }
+
+    /// Section headers: the table itself, then every section with contents in the file.
+    fn check_sections(r: &Reader<'_>, t: &Tables) -> Result<(), PluginError> {
+        if t.shoff == 0 {
+            return Ok(());
+        }
+        let shs = r.table(
+            "section header table",
+            t.shoff,
+            t.shnum,
+            t.shentsize,
+            r.sh_min(),
+        )?;
+        let offset_at = if r.is_64 { 24 } else { 16 };
+        // (sh_name, sh_type, sh_offset, sh_size) of each section.
+        let sections: Vec<(u32, u32, u64, u64)> = shs
+            .chunks_exact(usize::from(t.shentsize))
+            .map(|sh| {
+                (
+                    r.u32(sh, 0),
+                    r.u32(sh, 4),
+                    r.word(sh, offset_at),
+                    r.word(sh, r.sh_size_at()),
+                )
+            })
+            .collect();
+        // The section names, when the name table itself is whole and small.
+        let names = sections
+            .get(usize::from(t.shstrndx))
+            .filter(|&&(_, ty, off, len)| {
+                ty != SHT_NOBITS
+                    && len <= 1 << 20
+                    && off.checked_add(len).is_some_and(|e| e <= r.size)
+            })
+            .and_then(|&(_, _, off, len)| r.bytes(off, len as usize).ok());
+        let name_of = |name_at: u32| -> Option<String> {
+            let table = names.as_deref()?;
+            let rest = table.get(name_at as usize..)?;
+            let end = rest.iter().position(|&b| b == 0)?;
+            std::str::from_utf8(&rest[..end]).ok().map(str::to_owned)
+        };
+        for (i, &(name_at, sh_type, offset, len)) in sections.iter().enumerate() {
+            if sh_type == SHT_NULL || sh_type == SHT_NOBITS {
+                continue;
+            }
+            let what = || match name_of(name_at) {
+                Some(name) if !name.is_empty() => format!("section {i} ({name})"),
+                _ => format!("section {i}"),
+            };
+            r.within(what, offset, len)?;
+        }
+        Ok(())
     }
 }

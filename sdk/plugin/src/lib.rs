@@ -12,12 +12,16 @@
 //! or [`export_cerebral!`](crate::export_cerebral) — in a crate with
 //! `crate-type = ["cdylib", "rlib"]` (the `rlib` keeps it linkable statically too).
 //!
-//! **Using one**: [`Plugin::load`] checks the descriptor before calling anything else and wraps the
-//! tables back into the traits ([`Plugin::backend`] is a [`PhysicsBackend`](signbot_core::sim::PhysicsBackend),
-//! its worlds are [`World`](signbot_core::sim::World)s). Every call into a Rust plugin is guarded by
+//! **Using one**: [`Plugin::load`] first checks the file itself without loading it (a regular
+//! file and, on Linux, a complete ELF shared object for this machine: a truncated copy would
+//! otherwise crash the process with SIGBUS inside the dynamic loader), then the descriptor before
+//! calling anything else, and wraps the tables back into the traits ([`Plugin::backend`] is a
+//! [`PhysicsBackend`](signbot_core::sim::PhysicsBackend), its worlds are
+//! [`World`](signbot_core::sim::World)s). Every call into a Rust plugin is guarded by
 //! `catch_unwind`, so a panicking plugin is an error in the host, not an abort. The library stays
 //! loaded while anything made by it lives. [`discover`] searches `--plugin` paths,
-//! `SIGNBOT_PLUGIN_PATH` and the workspace's own build directory.
+//! `SIGNBOT_PLUGIN_PATH` and the workspace's own build directory; a library there that cannot be
+//! loaded is skipped and reported in [`Discovery::problems`], never fatal to the search.
 
 #![warn(missing_docs)]
 
