@@ -1,12 +1,12 @@
 //! `signbot metrics`: BLEU/ROUGE-L of translations under a named convention, DTW-JPE and
 //! DTW-PA-JPE of generated motion.
 
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use clap::Subcommand;
 use serde_json::{json, Value};
 
+use signbot::limits;
 use signbot::metrics::motion::{
     jpe_metrics, reference_metrics, smplx_part_metrics, Dtw, JpeMetrics, KeypointSeq,
     SmplxKeypointOptions, SmplxPart,
@@ -141,9 +141,9 @@ fn json_text(value: &Value) -> String {
 
 /// The lines of a UTF-8 text file; an empty file is an error.
 fn read_lines(path: &Path, flag: &str) -> Result<Vec<String>, String> {
-    let bytes = fs::read(path).map_err(|e| format!("{flag} {}: {e}", path.display()))?;
-    let text = String::from_utf8(bytes)
-        .map_err(|e| format!("{flag} {}: not UTF-8 text ({e})", path.display()))?;
+    // A regular file of at most MAX_TEXT_BYTES: `/dev/zero` or a FIFO is refused unread.
+    let text = limits::read_to_string_bounded(path, limits::MAX_TEXT_BYTES)
+        .map_err(|e| format!("{flag} {e}"))?;
     let lines: Vec<String> = text.lines().map(str::to_owned).collect();
     if lines.is_empty() {
         return Err(format!(
@@ -344,8 +344,8 @@ fn load_motion(path: &Path, flag: &str, soke_fps: Option<f64>) -> Result<Motion,
 
 /// `{"hands_meanl": [45], "hands_meanr": [45]}`.
 fn load_hands_mean(path: &Path, skeleton: HumanSkeleton) -> Result<HumanSkeleton, String> {
-    let text =
-        fs::read_to_string(path).map_err(|e| format!("--hands-mean {}: {e}", path.display()))?;
+    let text = limits::read_to_string_bounded(path, limits::MAX_TEXT_BYTES)
+        .map_err(|e| format!("--hands-mean {e}"))?;
     let root: Value = serde_json::from_str(&text)
         .map_err(|e| format!("--hands-mean {}: not JSON: {e}", path.display()))?;
     let array = |key: &str| -> Result<Vec<f64>, String> {
@@ -417,6 +417,9 @@ fn metrics_skeleton(args: &MotionArgs) -> Result<(HumanSkeleton, String), String
 
 fn motion(args: &MotionArgs) -> Result<(), String> {
     let (pred_path, ref_path) = (&args.pred, &args.reference);
+    if let Some(fps) = args.soke_fps {
+        limits::check_fps("--soke-fps", fps)?;
+    }
     let (skeleton, skeleton_text) = metrics_skeleton(args)?;
     let pred = load_motion(pred_path, "--pred", args.soke_fps)?;
     let reference = load_motion(ref_path, "--ref", args.soke_fps)?;

@@ -45,8 +45,11 @@ A deaf customer talks with you in sign language: a robot translates their signs 
 and signs your replies back to them. Greet the customer, ask what they want to buy, answer \
 questions about items, prices and bags, take payment by card or cash, thank them and say goodbye.";
 
-/// The largest response body read (a chat completion of one sentence is a few kilobytes).
-const MAX_RESPONSE_BYTES: u64 = 4 << 20;
+/// The most words of a reply passed on to be signed: 48 (four times the default
+/// [`DEFAULT_MAX_REPLY_WORDS`]). A model that ignores the limit it is asked for would otherwise
+/// have the robot sign for minutes (each sign is about a second of motion, simulated and
+/// stitched); a longer reply is cut after its 48th word and [`ReplyCheck::truncated_from`] says so.
+pub const MAX_SIGNED_REPLY_WORDS: usize = 48;
 /// The longest server message kept in an error.
 const MAX_MESSAGE_CHARS: usize = 500;
 
@@ -317,6 +320,40 @@ pub struct ReplyCheck {
     pub rephrase_error: Option<ResponderError>,
     /// How many requests the reply took (1, or 2 with a rephrasing).
     pub requests: usize,
+    /// The reply's length in words when it was longer than [`MAX_SIGNED_REPLY_WORDS`] and was
+    /// cut to that many (`reply`, `words` and `unknown_words` are of the cut reply).
+    pub truncated_from: Option<usize>,
+}
+
+impl ReplyCheck {
+    /// Cuts the reply after [`MAX_SIGNED_REPLY_WORDS`] words (see [`ReplyCheck::truncated_from`]).
+    fn cap_length(&mut self, vocabulary: &Vocabulary) {
+        if self.words <= MAX_SIGNED_REPLY_WORDS {
+            return;
+        }
+        // The reply is cleaned (single spaces): keep whole tokens up to the word limit.
+        let mut kept = 0;
+        let mut end = 0;
+        for token in self.reply.split(' ') {
+            let n = words(token).len();
+            if kept + n > MAX_SIGNED_REPLY_WORDS {
+                break;
+            }
+            kept += n;
+            end += token.len() + 1;
+        }
+        let mut cut = self.reply[..end.min(self.reply.len())]
+            .trim_end()
+            .to_string();
+        if kept == 0 {
+            // One token of more words than the limit (`a-b-c-…`): keep its first words.
+            cut = words(&self.reply)[..MAX_SIGNED_REPLY_WORDS].join(" ");
+        }
+        self.truncated_from = Some(self.words);
+        self.unknown_words = vocabulary.unknown_words(&cut);
+        self.words = words(&cut).len();
+        self.reply = cut;
+    }
 }
 
 /// A [`Responder`] backed by an OpenAI-compatible `/v1/chat/completions` API (DeepSeek, OpenAI,
@@ -484,16 +521,20 @@ impl ChatCompletionsResponder {
         let first_words = words(&first).len();
         let too_long = first_words > self.config.max_reply_words;
         if !self.config.rephrase || (first_unknown.is_empty() && !too_long) {
-            self.last_check = Some(ReplyCheck {
-                reply: first.clone(),
+            let mut check = ReplyCheck {
+                reply: first,
                 unknown_words: first_unknown,
                 words: first_words,
                 first_reply: None,
                 first_unknown_words: Vec::new(),
                 rephrase_error: None,
                 requests: 1,
-            });
-            return Ok(first);
+                truncated_from: None,
+            };
+            check.cap_length(&self.vocabulary);
+            let reply = check.reply.clone();
+            self.last_check = Some(check);
+            return Ok(reply);
         }
 
         messages.push(Message {
@@ -512,6 +553,7 @@ impl ChatCompletionsResponder {
             first_unknown_words: first_unknown,
             rephrase_error: None,
             requests: 2,
+            truncated_from: None,
         };
         match self.complete(&messages) {
             Ok(second) => {
@@ -528,6 +570,7 @@ impl ChatCompletionsResponder {
             }
             Err(e) => check.rephrase_error = Some(e),
         }
+        check.cap_length(&self.vocabulary);
         let reply = check.reply.clone();
         self.last_check = Some(check);
         Ok(reply)
@@ -616,7 +659,9 @@ impl ChatCompletionsResponder {
         let bytes = response
             .body_mut()
             .with_config()
-            .limit(MAX_RESPONSE_BYTES)
+            // A chat completion of one sentence is a few kilobytes; the JSON nesting depth is
+            // bounded by serde_json (128 levels) when it is parsed below.
+            .limit(signbot::limits::MAX_REPLY_BYTES)
             .read_to_vec()
             .map_err(|e| self.http_error(e))?;
         let text = String::from_utf8_lossy(&bytes);
@@ -739,13 +784,23 @@ fn system_prompt(config: &ChatConfig, vocabulary: &Vocabulary) -> String {
 
 /// The reply text without reasoning blocks, markdown marks, wrapping quotes and extra spaces.
 fn clean_reply(content: &str) -> String {
-    let mut text = content.to_string();
-    while let Some(start) = text.find("<think>") {
-        match text[start..].find("</think>") {
-            Some(end) => text.replace_range(start..start + end + "</think>".len(), " "),
-            None => text.truncate(start),
+    // One pass (replacing blocks in place was quadratic in their number).
+    let mut text = String::with_capacity(content.len());
+    let mut rest = content;
+    while let Some(start) = rest.find("<think>") {
+        text.push_str(&rest[..start]);
+        match rest[start..].find("</think>") {
+            Some(end) => {
+                text.push(' ');
+                rest = &rest[start + end + "</think>".len()..];
+            }
+            None => {
+                rest = "";
+                break;
+            }
         }
     }
+    text.push_str(rest);
     let text: String = text
         .chars()
         .filter(|c| !matches!(c, '*' | '`' | '#'))

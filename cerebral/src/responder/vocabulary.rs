@@ -155,6 +155,8 @@ impl Vocabulary {
     pub fn unknown_words(&self, text: &str) -> Vec<String> {
         let tokens = words(text);
         let mut unknown: Vec<String> = Vec::new();
+        // Each once, in order of appearance (a set: a list search was quadratic in them).
+        let mut seen: std::collections::HashSet<&str> = std::collections::HashSet::new();
         let mut i = 0;
         while i < tokens.len() {
             let longest = self.max_phrase_words.min(tokens.len() - i);
@@ -164,7 +166,7 @@ impl Vocabulary {
             match matched {
                 Some(n) => i += n,
                 None => {
-                    if !unknown.contains(&tokens[i]) {
+                    if seen.insert(tokens[i].as_str()) {
                         unknown.push(tokens[i].clone());
                     }
                     i += 1;

@@ -168,6 +168,9 @@ fn crba_pass(model: &RobotModel, data: &mut ModelData) {
         data.composite[i] = OriginInertia::from_inertia(pose, &body.inertia);
         data.world_subspace[i] = pose.act_motion(&subspace(&body.motion)) * body.multiplier;
     }
+    if data.mass_matrix.shape() != (nv, nv) {
+        data.mass_matrix = nalgebra::DMatrix::zeros(nv, nv);
+    }
     let m = data.mass_matrix.as_mut_slice();
     m.fill(0.0);
     let root = data.world_m_body[0];

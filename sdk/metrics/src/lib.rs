@@ -127,6 +127,33 @@ pub enum MetricsError {
         /// The reference's keypoint.
         reference: String,
     },
+    /// Sequences too long for DTW, which compares every prediction frame with every reference
+    /// frame (time and memory grow as their product).
+    #[error(
+        "DTW of {pred_frames} × {ref_frames} frames is {} frame pairs, over the limit of {} \
+         (about {} × {} frames; each pair is a per-frame alignment and error): shorten or \
+         subsample the clips", pred_frames.saturating_mul(*ref_frames), crate::motion::MAX_DTW_CELLS,
+         crate::motion::MAX_DTW_SIDE, crate::motion::MAX_DTW_SIDE
+    )]
+    TooLong {
+        /// Prediction frames.
+        pred_frames: usize,
+        /// Reference frames.
+        ref_frames: usize,
+    },
+    /// A sentence pair too long for ROUGE-L's longest common subsequence, which compares every
+    /// word of one with every word of the other (time grows as their product).
+    #[error(
+        "ROUGE-L of a sentence pair of {hyp_words} × {ref_words} words is {} word pairs, over \
+         the limit of {}: split the line into sentences",
+        hyp_words.saturating_mul(*ref_words), crate::text::MAX_LCS_CELLS
+    )]
+    SentenceTooLong {
+        /// Words of the first text (hypothesis or reference, as the convention orders them).
+        hyp_words: usize,
+        /// Words of the second.
+        ref_words: usize,
+    },
     /// An SMPL-X clip that is not usable.
     #[error("invalid clip: {source}")]
     InvalidClip {

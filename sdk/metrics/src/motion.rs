@@ -353,6 +353,25 @@ fn check_alignment(alignment: Alignment, joints: usize) -> Result<(), MetricsErr
     }
 }
 
+/// Bound on the frame pairs one DTW compares (n × m): 4 million, about 2,000 × 2,000 frames
+/// (67 s at 30 fps). Time and memory grow as n × m (a per-frame alignment and error per pair, two
+/// f64 per pair); past it [`dtw`] and [`dtw_error`] refuse with [`MetricsError::TooLong`]
+/// before computing anything.
+pub const MAX_DTW_CELLS: usize = 4_000_000;
+
+/// The side of the largest square DTW within [`MAX_DTW_CELLS`], for messages.
+pub const MAX_DTW_SIDE: usize = 2_000;
+
+fn check_dtw_size(n: usize, m: usize) -> Result<(), MetricsError> {
+    if n.checked_mul(m).is_none_or(|cells| cells > MAX_DTW_CELLS) {
+        return Err(MetricsError::TooLong {
+            pred_frames: n,
+            ref_frames: m,
+        });
+    }
+    Ok(())
+}
+
 /// The result of DTW: the accumulated cost D\[n,m\] and the optimal path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dtw {
@@ -391,7 +410,7 @@ impl Dtw {
 }
 
 /// Classic DTW on an n × m cost (`cost(i, j)` for prediction frame i and reference frame j; must
-/// be finite).
+/// be finite). Refused past [`MAX_DTW_CELLS`] frame pairs.
 ///
 /// # Example
 /// ```
@@ -413,6 +432,7 @@ pub fn dtw(
             what: if n == 0 { "prediction" } else { "reference" }.into(),
         });
     }
+    check_dtw_size(n, m)?;
     let w = m + 1;
     let mut d = vec![f64::INFINITY; (n + 1) * w];
     d[0] = 0.0;
@@ -474,6 +494,7 @@ pub fn dtw_error(
     check_subset(subset, pred.joints())?;
     check_alignment(alignment, pred.joints())?;
     let (n, m) = (pred.frames(), reference.frames());
+    check_dtw_size(n, m)?;
     let mut costs = Vec::with_capacity(n * m);
     for i in 0..n {
         let x = pred.frame(i);
@@ -741,6 +762,8 @@ pub fn smplx_part_metrics(
     part: SmplxPart,
     options: SmplxKeypointOptions,
 ) -> Result<JpeMetrics, MetricsError> {
+    // Refused before the forward kinematics of every frame.
+    check_dtw_size(pred.frames(), reference.frames())?;
     let p = smplx_keypoints(skeleton, pred, part, options)?;
     let r = smplx_keypoints(skeleton, reference, part, options)?;
     jpe_metrics(&p, &r, part.root(), Some(part.evaluated()))

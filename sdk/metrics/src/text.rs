@@ -879,6 +879,21 @@ impl RougeScore {
     }
 }
 
+/// Bound on the word pairs of one sentence pair's longest common subsequence (n × m): 10^9,
+/// about 31,600 words each. The LCS is linear in memory but quadratic in time (10^9 pairs: a few
+/// seconds optimized); past it ROUGE-L refuses with [`MetricsError::SentenceTooLong`].
+pub const MAX_LCS_CELLS: usize = 1_000_000_000;
+
+fn check_lcs(n: usize, m: usize) -> Result<(), MetricsError> {
+    if n.checked_mul(m).is_none_or(|cells| cells > MAX_LCS_CELLS) {
+        return Err(MetricsError::SentenceTooLong {
+            hyp_words: n,
+            ref_words: m,
+        });
+    }
+    Ok(())
+}
+
 /// Length of the longest common subsequence.
 fn lcs_len<T: PartialEq>(a: &[T], b: &[T]) -> usize {
     let mut prev = vec![0usize; b.len() + 1];
@@ -896,36 +911,69 @@ fn lcs_len<T: PartialEq>(a: &[T], b: &[T]) -> usize {
     prev[b.len()]
 }
 
-/// The full LCS table of the PyPI `rouge` package (`table[i][j]`, (n+1)×(m+1)).
-fn lcs_table<T: PartialEq>(x: &[T], y: &[T]) -> Vec<Vec<usize>> {
-    let mut t = vec![vec![0usize; y.len() + 1]; x.len() + 1];
-    for i in 1..=x.len() {
-        for j in 1..=y.len() {
-            t[i][j] = if x[i - 1] == y[j - 1] {
-                t[i - 1][j - 1] + 1
-            } else {
-                t[i - 1][j].max(t[i][j - 1])
-            };
-        }
+/// Row `i` of the PyPI `rouge` package's LCS table (`table[i][0..=cols]`) from row `i - 1`.
+fn lcs_row<T: PartialEq>(prev: &[u32], row: &mut [u32], x: &T, y: &[T]) {
+    row[0] = 0;
+    for j in 1..row.len() {
+        row[j] = if *x == y[j - 1] {
+            prev[j - 1] + 1
+        } else {
+            prev[j].max(row[j - 1])
+        };
     }
-    t
 }
 
 /// The LCS as `rouge` 1.0.1's `_recon_lcs(x, y)` reconstructs it (its tie-breaking: go up only
 /// when strictly better, else left).
+///
+/// The package keeps the whole (n+1)×(m+1) table (a 20,000-word sentence pair: 3 GB); this walks
+/// the same path keeping every k-th row (k ≈ √n) and recomputing one block of k rows at a time
+/// from the checkpoint above it, only as far right as the path still is: memory
+/// O((n/k + k)·m) = O(√n·m) (20,000 words: 20 MB), time at most twice the table's.
 fn recon_lcs<'a>(x: &[&'a str], y: &[&'a str]) -> Vec<&'a str> {
-    let t = lcs_table(x, y);
-    let (mut i, mut j) = (x.len(), y.len());
+    let (n, m) = (x.len(), y.len());
+    if n == 0 || m == 0 {
+        return Vec::new();
+    }
+    let k = (n as f64).sqrt().ceil().max(1.0) as usize;
+    let w = m + 1;
+    // Checkpoint c is row c·k.
+    let mut checkpoints: Vec<u32> = vec![0; w];
+    let mut prev = vec![0u32; w];
+    let mut row = vec![0u32; w];
+    for i in 1..=n {
+        lcs_row(&prev, &mut row, &x[i - 1], y);
+        std::mem::swap(&mut prev, &mut row);
+        if i % k == 0 && i < n {
+            checkpoints.extend_from_slice(&prev);
+        }
+    }
+    let (mut i, mut j) = (n, m);
     let mut out = Vec::new();
+    // Rows start..=end of the current block, columns 0..=cols.
+    let mut block: Vec<u32> = Vec::with_capacity((k + 1) * w);
     while i > 0 && j > 0 {
-        if x[i - 1] == y[j - 1] {
-            out.push(x[i - 1]);
-            i -= 1;
-            j -= 1;
-        } else if t[i - 1][j] > t[i][j - 1] {
-            i -= 1;
-        } else {
-            j -= 1;
+        let start = (i - 1) / k * k;
+        let cols = j + 1;
+        block.clear();
+        block.extend_from_slice(&checkpoints[start / k * w..start / k * w + cols]);
+        for r in start + 1..=i {
+            let base = (r - 1 - start) * cols;
+            block.resize(base + 2 * cols, 0);
+            let (above, current) = block[base..].split_at_mut(cols);
+            lcs_row(above, current, &x[r - 1], &y[..j]);
+        }
+        let t = |r: usize, c: usize| block[(r - start) * cols + c];
+        while i > start && j > 0 {
+            if x[i - 1] == y[j - 1] {
+                out.push(x[i - 1]);
+                i -= 1;
+                j -= 1;
+            } else if t(i - 1, j) > t(i, j - 1) {
+                i -= 1;
+            } else {
+                j -= 1;
+            }
         }
     }
     out.reverse();
@@ -952,13 +1000,18 @@ fn normalised_space_tokens(s: &str) -> Vec<&str> {
 }
 
 /// (f, p, r) of one sentence pair, on the 0–1 scale.
-fn rouge_pair(hyp: &str, reference: &str, convention: RougeConvention) -> (f64, f64, f64) {
+fn rouge_pair(
+    hyp: &str,
+    reference: &str,
+    convention: RougeConvention,
+) -> Result<(f64, f64, f64), MetricsError> {
     match convention {
         RougeConvention::RougeScore => {
             let (t, p) = (rouge_score_tokens(reference), rouge_score_tokens(hyp));
             if t.is_empty() || p.is_empty() {
-                return (0.0, 0.0, 0.0);
+                return Ok((0.0, 0.0, 0.0));
             }
+            check_lcs(t.len(), p.len())?;
             let lcs = lcs_len(&t, &p) as f64;
             let precision = lcs / p.len() as f64;
             let recall = lcs / t.len() as f64;
@@ -967,13 +1020,14 @@ fn rouge_pair(hyp: &str, reference: &str, convention: RougeConvention) -> (f64, 
             } else {
                 0.0
             };
-            (f, precision, recall)
+            Ok((f, precision, recall))
         }
         RougeConvention::TfSeq2seq => {
             let (e, r) = (
                 normalised_space_tokens(hyp),
                 normalised_space_tokens(reference),
             );
+            check_lcs(e.len(), r.len())?;
             let lcs = lcs_len(&e, &r) as f64;
             let r_lcs = lcs / r.len() as f64;
             let p_lcs = lcs / e.len() as f64;
@@ -981,11 +1035,12 @@ fn rouge_pair(hyp: &str, reference: &str, convention: RougeConvention) -> (f64, 
             let b2 = beta * beta;
             let num = (1.0 + b2) * r_lcs * p_lcs;
             let denom = r_lcs + b2 * p_lcs;
-            (num / (denom + 1e-12), p_lcs, r_lcs)
+            Ok((num / (denom + 1e-12), p_lcs, r_lcs))
         }
         RougeConvention::Coco => {
             let c: Vec<&str> = hyp.split(' ').collect();
             let r: Vec<&str> = reference.split(' ').collect();
+            check_lcs(r.len(), c.len())?;
             let lcs = lcs_len(&r, &c) as f64;
             let prec = lcs / c.len() as f64;
             let rec = lcs / r.len() as f64;
@@ -995,18 +1050,19 @@ fn rouge_pair(hyp: &str, reference: &str, convention: RougeConvention) -> (f64, 
             } else {
                 0.0
             };
-            (f, prec, rec)
+            Ok((f, prec, rec))
         }
         RougeConvention::Pltrdy => pltrdy_pair(hyp, reference),
         RougeConvention::F1Whitespace => {
             let (h, r) = (py_split(hyp), py_split(reference));
+            check_lcs(h.len(), r.len())?;
             let lcs = lcs_len(&h, &r);
             if lcs == 0 {
-                return (0.0, 0.0, 0.0);
+                return Ok((0.0, 0.0, 0.0));
             }
             let p = lcs as f64 / h.len() as f64;
             let r = lcs as f64 / r.len() as f64;
-            (2.0 * p * r / (p + r), p, r)
+            Ok((2.0 * p * r / (p + r), p, r))
         }
     }
 }
@@ -1020,12 +1076,12 @@ fn pltrdy_sentences(text: &str) -> Vec<String> {
 }
 
 /// PyPI `rouge` 1.0.1 `rouge_l_summary_level` (exclusive = true) of one text pair.
-fn pltrdy_pair(hyp: &str, reference: &str) -> (f64, f64, f64) {
+fn pltrdy_pair(hyp: &str, reference: &str) -> Result<(f64, f64, f64), MetricsError> {
     let hyp_sentences = pltrdy_sentences(hyp);
     let ref_sentences = pltrdy_sentences(reference);
     if hyp_sentences.is_empty() || ref_sentences.is_empty() {
         // The package raises "Collections must contain at least 1 sentence."; scored 0 here.
-        return (0.0, 0.0, 0.0);
+        return Ok((0.0, 0.0, 0.0));
     }
     let words = |sentences: &[String]| -> std::collections::HashSet<String> {
         sentences
@@ -1040,6 +1096,7 @@ fn pltrdy_pair(hyp: &str, reference: &str) -> (f64, f64, f64) {
         let rw: Vec<&str> = r.split(' ').collect();
         for h in &hyp_sentences {
             let hw: Vec<&str> = h.split(' ').collect();
+            check_lcs(rw.len(), hw.len())?;
             union.extend(recon_lcs(&rw, &hw));
         }
     }
@@ -1047,10 +1104,11 @@ fn pltrdy_pair(hyp: &str, reference: &str) -> (f64, f64, f64) {
     let r_lcs = llcs / m;
     let p_lcs = llcs / n;
     let f = 2.0 * ((p_lcs * r_lcs) / (p_lcs + r_lcs + 1e-8));
-    (f, p_lcs, r_lcs)
+    Ok((f, p_lcs, r_lcs))
 }
 
-/// ROUGE-L of a corpus: per-sentence scores averaged over sentence pairs, ×100.
+/// ROUGE-L of a corpus: per-sentence scores averaged over sentence pairs, ×100. A sentence pair
+/// past [`MAX_LCS_CELLS`] word pairs is refused ([`MetricsError::SentenceTooLong`]).
 ///
 /// # Example
 /// ```
@@ -1071,7 +1129,7 @@ pub fn rouge_l<H: AsRef<str>, R: AsRef<str>>(
     let n = hypotheses.len() as f64;
     let (mut f, mut p, mut r) = (0.0, 0.0, 0.0);
     for (h, reference) in hypotheses.iter().zip(references) {
-        let (fi, pi, ri) = rouge_pair(h.as_ref(), reference.as_ref(), convention);
+        let (fi, pi, ri) = rouge_pair(h.as_ref(), reference.as_ref(), convention)?;
         if convention == RougeConvention::Coco {
             // signjoey accumulates score / n_seq.
             f += fi / n;
@@ -1305,5 +1363,58 @@ mod tests {
         // Two hypothesis sentences: the union of their LCS words with the one reference.
         let r = rouge_l(&["a b. c d"], &["a b c d"], RougeConvention::Pltrdy).unwrap();
         assert!((r.p - 100.0).abs() < 1e-9 && (r.r - 100.0).abs() < 1e-9);
+    }
+
+    /// The package's own reconstruction on the full table (what `recon_lcs` replaced).
+    fn recon_lcs_full_table<'a>(x: &[&'a str], y: &[&'a str]) -> Vec<&'a str> {
+        let mut t = vec![vec![0usize; y.len() + 1]; x.len() + 1];
+        for i in 1..=x.len() {
+            for j in 1..=y.len() {
+                t[i][j] = if x[i - 1] == y[j - 1] {
+                    t[i - 1][j - 1] + 1
+                } else {
+                    t[i - 1][j].max(t[i][j - 1])
+                };
+            }
+        }
+        let (mut i, mut j) = (x.len(), y.len());
+        let mut out = Vec::new();
+        while i > 0 && j > 0 {
+            if x[i - 1] == y[j - 1] {
+                out.push(x[i - 1]);
+                i -= 1;
+                j -= 1;
+            } else if t[i - 1][j] > t[i][j - 1] {
+                i -= 1;
+            } else {
+                j -= 1;
+            }
+        }
+        out.reverse();
+        out
+    }
+
+    #[test]
+    fn checkpointed_lcs_reconstruction_walks_the_full_tables_path() {
+        // Small alphabets make many ties, where the tie-breaking shows.
+        let alphabet = ["a", "b", "c", "d"];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |k: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % k as u64) as usize
+        };
+        for case in 0..400 {
+            let (n, m) = (next(40), next(40));
+            let sigma = 1 + case % alphabet.len();
+            let x: Vec<&str> = (0..n).map(|_| alphabet[next(sigma)]).collect();
+            let y: Vec<&str> = (0..m).map(|_| alphabet[next(sigma)]).collect();
+            assert_eq!(
+                recon_lcs(&x, &y),
+                recon_lcs_full_table(&x, &y),
+                "{x:?} / {y:?}"
+            );
+        }
     }
 }

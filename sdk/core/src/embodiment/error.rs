@@ -17,6 +17,13 @@ pub enum ManifestError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// The manifest or its URDF was refused before it was read: not a regular file (a device
+    /// such as `/dev/zero`, a FIFO, a folder) or over the size limit.
+    #[error("cannot read {source}")]
+    Refused {
+        /// Why, naming the file and the limit.
+        source: crate::limits::InputError,
+    },
     /// The manifest is not valid TOML or does not have the manifest's shape.
     #[error("manifest {path}: {message}")]
     Toml {

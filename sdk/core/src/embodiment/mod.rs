@@ -332,21 +332,24 @@ pub struct EmbodimentSpec {
 }
 
 impl EmbodimentSpec {
-    /// Loads a manifest file and the URDF it names (relative to the manifest).
+    /// Loads a manifest file and the URDF it names (relative to the manifest), each a regular
+    /// file of at most [`MAX_TEXT_BYTES`](crate::limits::MAX_TEXT_BYTES).
     pub fn from_manifest_file(path: impl AsRef<Path>) -> Result<Self, ManifestError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ManifestError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let read = |path: &Path| {
+            crate::limits::read_to_string_bounded(path, crate::limits::MAX_TEXT_BYTES).map_err(
+                |e| match e {
+                    crate::limits::InputError::Io { path, source } => {
+                        ManifestError::Io { path, source }
+                    }
+                    source => ManifestError::Refused { source },
+                },
+            )
+        };
+        let text = read(path)?;
         resolve::resolve(&text, path, |urdf| {
             let urdf_path = path.parent().unwrap_or(Path::new(".")).join(urdf);
-            std::fs::read_to_string(&urdf_path)
-                .map(|xml| (urdf_path.clone(), xml))
-                .map_err(|source| ManifestError::Io {
-                    path: urdf_path,
-                    source,
-                })
+            read(&urdf_path).map(|xml| (urdf_path, xml))
         })
     }
 

@@ -274,12 +274,18 @@ impl Resolver<'_> {
 
     fn rates(&mut self, m: &Manifest) -> Option<ControlRates> {
         let (physics_hz, control_hz) = (m.control.physics_hz, m.control.control_hz);
-        let positive = |x: f64| x.is_finite() && x > 0.0;
-        if !positive(physics_hz) || !positive(control_hz) {
-            self.invalid(
-                "[control] physics_hz, control_hz",
-                format!("{physics_hz} Hz and {control_hz} Hz; both must be positive"),
-            );
+        // An absurd rate (1e19 Hz) would have every command loop for ever on physics steps.
+        let mut in_range = true;
+        for (field, hz) in [
+            ("[control] physics_hz", physics_hz),
+            ("[control] control_hz", control_hz),
+        ] {
+            if let Err(detail) = crate::limits::check_rate("the rate", hz) {
+                self.invalid(field, detail);
+                in_range = false;
+            }
+        }
+        if !in_range {
             return None;
         }
         let ratio = physics_hz / control_hz;

@@ -8,7 +8,8 @@ use crate::spatial::{Force, Motion, OriginInertia, Se3};
 /// Scratch and results of the algorithms for one [`RobotModel`] (like pinocchio's `Data`).
 ///
 /// Create it once with [`RobotModel::data`] and reuse it: the algorithms allocate nothing (the
-/// mimic-joint forward dynamics excepted). Results stay valid until the next call that
+/// mimic-joint forward dynamics excepted) but the nv × nv mass matrix, which the first call that
+/// needs it ([`crate::dynamics::crba`], forward dynamics with mimic joints) allocates. Results stay valid until the next call that
 /// overwrites them.
 #[derive(Debug, Clone)]
 pub struct ModelData {
@@ -50,7 +51,8 @@ pub struct ModelData {
     pub(crate) tau: DVector<f64>,
     /// Generalized accelerations (ABA).
     pub(crate) ddq: DVector<f64>,
-    /// Joint-space mass matrix (CRBA).
+    /// Joint-space mass matrix (CRBA), nv × nv: allocated by the first call that needs it
+    /// (0 × 0 before), since nv² grows fast (10,000 DoFs: 800 MB) and most uses never need it.
     pub(crate) mass_matrix: DMatrix<f64>,
     /// Frame Jacobian, 6 × nv.
     pub(crate) jacobian: DMatrix<f64>,
@@ -84,7 +86,7 @@ impl ModelData {
             subtree_moment: vec![Vector3::zeros(); nb],
             tau: DVector::zeros(nv),
             ddq: DVector::zeros(nv),
-            mass_matrix: DMatrix::zeros(nv, nv),
+            mass_matrix: DMatrix::zeros(0, 0),
             jacobian: DMatrix::zeros(6, nv),
             com_jacobian: DMatrix::zeros(3, nv),
             com: Vector3::zeros(),
@@ -112,7 +114,7 @@ impl ModelData {
         &self.ddq
     }
 
-    /// The last mass matrix computed (CRBA).
+    /// The last mass matrix computed (CRBA); 0 × 0 before the first.
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
     }

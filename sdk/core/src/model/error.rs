@@ -14,11 +14,45 @@ pub enum ModelError {
         /// The underlying I/O error.
         source: std::io::Error,
     },
+    /// The URDF file was refused before it was read: not a regular file (a device such as
+    /// `/dev/zero`, a FIFO, a folder) or over the size limit.
+    #[error("cannot read URDF file: {source}")]
+    Refused {
+        /// Why, naming the file and the limit.
+        source: crate::limits::InputError,
+    },
     /// The XML is malformed or does not follow the URDF schema.
     #[error("malformed URDF: {message}")]
     Malformed {
-        /// The parser's message.
+        /// The parser's message (with the file, and the line and column where they are known).
         message: String,
+    },
+    /// The XML nests elements deeper than [`MAX_NESTING_DEPTH`](crate::limits::MAX_NESTING_DEPTH)
+    /// levels (refused before parsing: the parser recurses per level).
+    #[error(
+        "malformed URDF: elements nest more than {limit} levels deep at {location}; \
+         a robot description needs fewer than 10"
+    )]
+    TooDeep {
+        /// Where the element past the limit starts: `line L, column C`, after the file when
+        /// there is one.
+        location: String,
+        /// The limit.
+        limit: usize,
+    },
+    /// The kinematic tree is deeper than [`MAX_NESTING_DEPTH`](crate::limits::MAX_NESTING_DEPTH)
+    /// joints (a humanoid's deepest chain is about 20).
+    #[error(
+        "the kinematic chain from the root to link '{link}' is {depth} joints deep, over the \
+         limit of {limit}"
+    )]
+    ChainTooDeep {
+        /// The first link found past the limit.
+        link: String,
+        /// Its depth \[joints from the root\].
+        depth: usize,
+        /// The limit.
+        limit: usize,
     },
     /// The robot has no links.
     #[error("URDF robot '{robot}' has no links")]

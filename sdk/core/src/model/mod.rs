@@ -41,6 +41,7 @@
 mod data;
 mod error;
 mod urdf;
+mod xml_scan;
 
 pub use data::ModelData;
 pub use error::{ModelError, StateError};

@@ -5,10 +5,12 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
+use super::xml_scan::{self, Scan};
 use super::{
     BaseJoint, Body, BodyMotion, Geometry, Inertial, Joint, JointDynamics, JointKind, JointLimits,
     Link, Mimic, ModelError, RobotModel, Shape, STANDARD_GRAVITY,
 };
+use crate::limits::{self, InputError};
 use crate::spatial::{Inertia, Se3};
 
 /// Relative tolerance of the inertia triangle inequality (URDF values are rounded).
@@ -19,20 +21,56 @@ const TRIANGLE_TOLERANCE: f64 = 1e-9;
 const MASSLESS_INERTIA_TOLERANCE: f64 = 1e-12;
 
 impl RobotModel {
-    /// Builds a model from a URDF file.
+    /// Builds a model from a URDF file (read with [`limits::read_to_string_bounded`]: a regular
+    /// file of at most [`limits::MAX_TEXT_BYTES`]; errors in the text name the file).
     pub fn from_urdf_file(path: impl AsRef<Path>, base: BaseJoint) -> Result<Self, ModelError> {
         let path = path.as_ref();
-        let xml = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_urdf_str(&xml, base)
+        let xml =
+            limits::read_to_string_bounded(path, limits::MAX_TEXT_BYTES).map_err(|e| match e {
+                InputError::Io { path, source } => ModelError::Io { path, source },
+                source => ModelError::Refused { source },
+            })?;
+        Self::from_urdf_named(&xml, base, Some(path))
     }
 
-    /// Builds a model from URDF text.
+    /// Builds a model from URDF text. Elements nested more than
+    /// [`limits::MAX_NESTING_DEPTH`] levels deep are refused before parsing.
     pub fn from_urdf_str(xml: &str, base: BaseJoint) -> Result<Self, ModelError> {
-        let robot = urdf_rs::read_from_string(xml).map_err(|e| ModelError::Malformed {
-            message: e.to_string(),
+        Self::from_urdf_named(xml, base, None)
+    }
+
+    /// [`from_urdf_str`](Self::from_urdf_str) with the file the text came from, for messages.
+    fn from_urdf_named(
+        xml: &str,
+        base: BaseJoint,
+        file: Option<&Path>,
+    ) -> Result<Self, ModelError> {
+        let located = |what: String| match file {
+            Some(f) => format!("{}: {what}", f.display()),
+            None => what,
+        };
+        let scan = xml_scan::scan(xml);
+        if let Scan::TooDeep { at } = scan {
+            return Err(ModelError::TooDeep {
+                location: match file {
+                    Some(f) => format!("{}, {at}", f.display()),
+                    None => at.to_string(),
+                },
+                limit: limits::MAX_NESTING_DEPTH,
+            });
+        }
+        let robot = urdf_rs::read_from_string(xml).map_err(|e| {
+            let mut message = e.to_string();
+            // The parser says "Elements not properly nested" or "No elements found" without a
+            // position; the scan knows where.
+            if let Scan::Nesting(detail) = &scan {
+                if message.contains("not properly nested") || message.contains("No elements") {
+                    message = format!("{message}: {detail}");
+                }
+            }
+            ModelError::Malformed {
+                message: located(message),
+            }
         })?;
         build(&robot, base)
     }
@@ -377,16 +415,28 @@ fn build(robot: &urdf_rs::Robot, base: BaseJoint) -> Result<RobotModel, ModelErr
     // Depth-first order, children in document order.
     let mut link_order: Vec<usize> = Vec::with_capacity(robot.links.len());
     let mut joint_order: Vec<usize> = Vec::with_capacity(robot.joints.len());
-    let mut stack = vec![root];
+    // The walk is iterative; the depth is bounded all the same, since the algorithms walk each
+    // body's chain to the root (CRBA, Jacobians: depth × links) and so may other crates.
+    let mut stack = vec![(root, 0usize)];
     let mut visited = vec![false; robot.links.len()];
-    while let Some(l) = stack.pop() {
+    while let Some((l, depth)) = stack.pop() {
+        if depth > limits::MAX_NESTING_DEPTH {
+            return Err(ModelError::ChainTooDeep {
+                link: robot.links[l].name.clone(),
+                depth,
+                limit: limits::MAX_NESTING_DEPTH,
+            });
+        }
         visited[l] = true;
         link_order.push(l);
         if l != root {
             joint_order.push(parent_joint[l].expect("non-root link has a parent joint"));
         }
         for &cj in child_joints[l].iter().rev() {
-            stack.push(link_by_name[robot.joints[cj].child.link.as_str()]);
+            stack.push((
+                link_by_name[robot.joints[cj].child.link.as_str()],
+                depth + 1,
+            ));
         }
     }
     let unreachable: Vec<String> = (0..robot.links.len())

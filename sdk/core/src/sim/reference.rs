@@ -66,12 +66,7 @@ impl ReferenceWorld {
                 what: "contact links (the reference backend has no contacts)".into(),
             });
         }
-        if !(spec.dt.is_finite() && spec.dt > 0.0) {
-            return Err(invalid(format!(
-                "dt = {} s; expected a positive time step",
-                spec.dt
-            )));
-        }
+        spec.check_environment()?;
         let base = if spec.floating_base {
             BaseJoint::Floating
         } else {

@@ -188,7 +188,9 @@ impl WorldSpec {
     }
 
     /// Checks what surrounds the robot, as every backend must before building a world: a
-    /// positive, finite time step, finite gravity and, with a ground, a finite friction >= 0.
+    /// positive, finite time step whose rate `1 / dt` is in
+    /// [`RATE_RANGE`](crate::limits::RATE_RANGE), finite gravity and, with a ground, a finite
+    /// friction >= 0.
     /// (Restitution is left to the backends: what they support differs.)
     pub fn check_environment(&self) -> Result<(), super::SimError> {
         let invalid = |detail: String| super::SimError::InvalidSpec { detail };
@@ -198,6 +200,9 @@ impl WorldSpec {
                 self.dt
             )));
         }
+        // A time step of 1e-12 s would have every episode take 1e12 steps a simulated second.
+        crate::limits::check_rate("the physics rate 1/dt", 1.0 / self.dt)
+            .map_err(|e| invalid(format!("dt = {} s: {e}", self.dt)))?;
         if self.gravity.iter().any(|g| !g.is_finite()) {
             return Err(invalid(format!("gravity {:?} is not finite", self.gravity)));
         }
