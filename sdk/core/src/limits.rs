@@ -158,11 +158,13 @@ pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, InputError> {
             what,
         });
     }
+    // Only the general input limit is raised by SIGNBOT_MAX_INPUT_MB (not MAX_TEXT_BYTES).
+    let raisable = limit == max_input_bytes();
     let too_large = |size: String| InputError::TooLarge {
         path: path.to_path_buf(),
         what: format!("the file ({size} bytes)"),
         limit,
-        raisable: true,
+        raisable,
     };
     if meta.len() > limit {
         return Err(too_large(meta.len().to_string()));
@@ -292,9 +294,21 @@ mod tests {
         let dir = temp_dir("large");
         let path = dir.join("big.bin");
         std::fs::write(&path, vec![0u8; 2048]).unwrap();
+        // A fixed limit says what it is and does not promise a variable that does not raise it.
         let err = read_bounded(&path, 1024).unwrap_err().to_string();
-        assert!(err.contains("1024") && err.contains(MAX_INPUT_ENV), "{err}");
-        assert_eq!(read_bounded(&path, 2048).unwrap().len(), 2048);
+        assert!(
+            err.contains("1024") && !err.contains(MAX_INPUT_ENV),
+            "{err}"
+        );
+        // The input limit says how to raise it (the only test here that sets the variable).
+        std::fs::write(&path, vec![0u8; (1 << 20) + 1]).unwrap();
+        std::env::set_var(MAX_INPUT_ENV, "1");
+        let err = read_bounded(&path, max_input_bytes())
+            .unwrap_err()
+            .to_string();
+        std::env::remove_var(MAX_INPUT_ENV);
+        assert!(err.contains(MAX_INPUT_ENV), "{err}");
+        assert_eq!(read_bounded(&path, 1 << 21).unwrap().len(), (1 << 20) + 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
