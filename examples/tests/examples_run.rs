@@ -175,3 +175,23 @@ fn an_unknown_backend_is_a_clear_error() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+#[test]
+fn soak_keeps_memory_flat_over_repeated_turns() {
+    // The short form of the 30-minute soak (examples/soak.rs): turns and episodes in one process,
+    // the resident memory sampled every 10 s, the run failing on growth past its bound.
+    let output = Command::new(example("soak"))
+        .args(["--minutes", "0.75", "--interval", "10", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "soak failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let samples = v["samples"].as_array().unwrap();
+    assert!(samples.len() >= 2, "{v}");
+    assert!(samples.last().unwrap()["turns"].as_u64().unwrap() >= 2, "{v}");
+    assert!(v["growth_mb"].as_f64().unwrap() <= v["max_growth_mb"].as_f64().unwrap());
+}
