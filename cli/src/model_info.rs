@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use signbot::dynamics::gravity_torques;
 use signbot::kinematics::center_of_mass;
-use signbot::model::{BaseJoint, JointKind, RobotModel};
+use signbot::model::{BaseJoint, JointKind, LoadOptions, Repair, RobotModel};
 
 /// What `model` was asked to do.
 #[derive(Debug, clap::Args)]
@@ -18,6 +18,11 @@ pub(crate) struct ModelArgs {
     /// Print a JSON report on stdout instead of a table.
     #[arg(long)]
     pub(crate) json: bool,
+    /// Refuse what loading would otherwise repair with a warning (a massless moving link, an
+    /// inertia off by round-off or breaking the triangle inequality, a joint without <limit>,
+    /// an empty <texture/>), as the URDF specification has it.
+    #[arg(long)]
+    pub(crate) strict: bool,
 }
 
 pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
@@ -26,7 +31,33 @@ pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
     } else {
         BaseJoint::Floating
     };
-    let model = RobotModel::from_urdf_file(&args.urdf, base).map_err(|e| e.to_string())?;
+    let options = LoadOptions {
+        strict: args.strict,
+    };
+    let (model, repairs) =
+        RobotModel::from_urdf_file_with(&args.urdf, base, options).map_err(|e| e.to_string())?;
+    // Massless fixed links are how URDFs name frames (cameras, contacts, sensors): one note for
+    // all of them; every other repair changes the robot and gets its own warning.
+    let merged: Vec<&str> = repairs
+        .iter()
+        .filter_map(|r| match r {
+            Repair::MergedFrame { link, .. } => Some(link.as_str()),
+            _ => None,
+        })
+        .collect();
+    if !merged.is_empty() {
+        eprintln!(
+            "note: {} massless fixed link(s) kept as frames of their parent bodies: {}",
+            merged.len(),
+            merged.join(", ")
+        );
+    }
+    for repair in repairs
+        .iter()
+        .filter(|r| !matches!(r, Repair::MergedFrame { .. }))
+    {
+        eprintln!("warning: {repair}");
+    }
     let q = model.neutral_configuration();
     let mut data = model.data();
     let com = center_of_mass(&model, &mut data, q.as_slice()).map_err(|e| e.to_string())?;
@@ -37,6 +68,7 @@ pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
         model: &model,
         com: [com.x, com.y, com.z],
         gravity: gravity.as_slice(),
+        repairs: &repairs,
     };
     let text = if args.json {
         report.json()
@@ -51,6 +83,7 @@ struct Report<'a> {
     model: &'a RobotModel,
     com: [f64; 3],
     gravity: &'a [f64],
+    repairs: &'a [Repair],
 }
 
 fn kind_name(kind: JointKind) -> &'static str {
@@ -157,7 +190,37 @@ impl Report<'_> {
             "total_mass": m.total_mass(),
             "com": self.com,
             "dofs": dofs,
+            "repairs": self.repairs.iter().map(ToString::to_string).collect::<Vec<_>>(),
         });
         serde_json::to_string_pretty(&report).expect("a JSON value always serializes")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(strict: bool) -> ModelArgs {
+        ModelArgs {
+            urdf: PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../sdk/core/tests/fixtures/urdf/lenient_leg.urdf"
+            )),
+            fixed_base: false,
+            json: true,
+            strict,
+        }
+    }
+
+    #[test]
+    fn lenient_by_default_strict_on_request() {
+        // lenient_leg.urdf has a revolute joint without <limit>, massless links between joints,
+        // a round-off inertia and an empty <texture/>: loaded with warnings, refused by --strict.
+        run(&args(false)).expect("lenient loading accepts it");
+        let err = run(&args(true)).unwrap_err();
+        assert!(err.contains("filename"), "{err}");
+        use clap::Parser as _;
+        let parsed = crate::Cli::try_parse_from(["signbot", "model", "robot.urdf", "--strict"]);
+        assert!(parsed.is_ok(), "{:?}", parsed.err());
     }
 }

@@ -22,6 +22,13 @@
 //! every rigid-body library does; every link survives as a frame ([`Link::body`],
 //! [`Link::placement`]), so sensor and keypoint frames keep their names.
 //!
+//! # Strict and lenient loading
+//! [`RobotModel::from_urdf_str`] and [`RobotModel::from_urdf_file`] are strict: they refuse
+//! what no physical body has (a massless moving link, an inertia breaking the triangle
+//! inequality, …). [`RobotModel::from_urdf_str_with`] and [`RobotModel::from_urdf_file_with`]
+//! take [`LoadOptions`]; lenient (their default) loads what pinocchio loads and returns a
+//! [`Repair`] for everything it did to get there.
+//!
 //! # Example
 //! ```
 //! use signbot_core::model::{BaseJoint, RobotModel};
@@ -40,11 +47,13 @@
 
 mod data;
 mod error;
+mod repair;
 mod urdf;
 mod xml_scan;
 
 pub use data::ModelData;
 pub use error::{ModelError, StateError};
+pub use repair::{LoadOptions, Repair};
 
 use std::collections::HashMap;
 

@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use super::xml_scan::{self, Scan};
 use super::{
     BaseJoint, Body, BodyMotion, Geometry, Inertial, Joint, JointDynamics, JointKind, JointLimits,
-    Link, Mimic, ModelError, RobotModel, Shape, STANDARD_GRAVITY,
+    Link, LoadOptions, Mimic, ModelError, Repair, RobotModel, Shape, STANDARD_GRAVITY,
 };
 use crate::limits::{self, InputError};
 use crate::spatial::{Inertia, Se3};
@@ -20,31 +20,75 @@ const TRIANGLE_TOLERANCE: f64 = 1e-9;
 /// (a singular tensor comes out of the eigensolver a rounding error below zero).
 const MASSLESS_INERTIA_TOLERANCE: f64 = 1e-12;
 
+/// Lenient loading clamps principal moments at most this much (times the trace) below zero…
+const ROUND_OFF_RELATIVE: f64 = 1e-12;
+
+/// …or at most this much below zero \[kg·m²\] (CAD exports print −2.2e-22 for a zero moment).
+const ROUND_OFF_ABSOLUTE: f64 = 1e-15;
+
 impl RobotModel {
     /// Builds a model from a URDF file (read with [`limits::read_to_string_bounded`]: a regular
-    /// file of at most [`limits::MAX_TEXT_BYTES`]; errors in the text name the file).
+    /// file of at most [`limits::MAX_TEXT_BYTES`]; errors in the text name the file). Strict:
+    /// see [`from_urdf_file_with`](Self::from_urdf_file_with) for lenient loading.
     pub fn from_urdf_file(path: impl AsRef<Path>, base: BaseJoint) -> Result<Self, ModelError> {
+        Self::from_urdf_file_with(path, base, LoadOptions::strict()).map(|(model, _)| model)
+    }
+
+    /// Builds a model from a URDF file as [`LoadOptions`] say, with what loading repaired.
+    pub fn from_urdf_file_with(
+        path: impl AsRef<Path>,
+        base: BaseJoint,
+        options: LoadOptions,
+    ) -> Result<(Self, Vec<Repair>), ModelError> {
         let path = path.as_ref();
         let xml =
             limits::read_to_string_bounded(path, limits::MAX_TEXT_BYTES).map_err(|e| match e {
                 InputError::Io { path, source } => ModelError::Io { path, source },
                 source => ModelError::Refused { source },
             })?;
-        Self::from_urdf_named(&xml, base, Some(path))
+        Self::from_urdf_named(&xml, base, Some(path), options)
     }
 
     /// Builds a model from URDF text. Elements nested more than
-    /// [`limits::MAX_NESTING_DEPTH`] levels deep are refused before parsing.
+    /// [`limits::MAX_NESTING_DEPTH`] levels deep are refused before parsing. Strict: see
+    /// [`from_urdf_str_with`](Self::from_urdf_str_with) for lenient loading.
     pub fn from_urdf_str(xml: &str, base: BaseJoint) -> Result<Self, ModelError> {
-        Self::from_urdf_named(xml, base, None)
+        Self::from_urdf_str_with(xml, base, LoadOptions::strict()).map(|(model, _)| model)
     }
 
-    /// [`from_urdf_str`](Self::from_urdf_str) with the file the text came from, for messages.
+    /// Builds a model from URDF text as [`LoadOptions`] say, with what loading repaired (in
+    /// document order of the links, then the joints; see [`Repair`]).
+    ///
+    /// ```
+    /// use signbot_core::model::{BaseJoint, LoadOptions, Repair, RobotModel};
+    /// // A revolute joint without <limit> (URDF requires one): loaded unlimited, with a warning.
+    /// let urdf = r#"<robot name="r"><link name="base"/>
+    ///   <link name="arm"><inertial><mass value="1"/>
+    ///     <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+    ///   <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/></joint>
+    /// </robot>"#;
+    /// let (model, repairs) = RobotModel::from_urdf_str_with(urdf, BaseJoint::Fixed, LoadOptions::default())?;
+    /// assert_eq!(model.dof(), 1);
+    /// assert!(matches!(&repairs[..], [Repair::AssumedLimits { joint, .. }] if joint == "hinge"));
+    /// assert!(RobotModel::from_urdf_str_with(urdf, BaseJoint::Fixed, LoadOptions::strict()).is_err());
+    /// # Ok::<(), signbot_core::model::ModelError>(())
+    /// ```
+    pub fn from_urdf_str_with(
+        xml: &str,
+        base: BaseJoint,
+        options: LoadOptions,
+    ) -> Result<(Self, Vec<Repair>), ModelError> {
+        Self::from_urdf_named(xml, base, None, options)
+    }
+
+    /// [`from_urdf_str_with`](Self::from_urdf_str_with) with the file the text came from, for
+    /// messages.
     fn from_urdf_named(
         xml: &str,
         base: BaseJoint,
         file: Option<&Path>,
-    ) -> Result<Self, ModelError> {
+        options: LoadOptions,
+    ) -> Result<(Self, Vec<Repair>), ModelError> {
         let located = |what: String| match file {
             Some(f) => format!("{}: {what}", f.display()),
             None => what,
@@ -59,6 +103,25 @@ impl RobotModel {
                 limit: limits::MAX_NESTING_DEPTH,
             });
         }
+        let mut repairs = Repairs {
+            strict: options.strict,
+            list: Vec::new(),
+        };
+        // urdf-rs refuses `<texture/>` without a filename ("missing field `filename`"); the ROS
+        // parser ignores it.
+        let cleaned;
+        let xml = if options.strict {
+            xml
+        } else {
+            let (text, dropped) = xml_scan::drop_empty_textures(xml);
+            repairs
+                .list
+                .extend(dropped.into_iter().map(|at| Repair::DroppedEmptyTexture {
+                    location: located(at.to_string()),
+                }));
+            cleaned = text;
+            &cleaned
+        };
         let robot = urdf_rs::read_from_string(xml).map_err(|e| {
             let mut message = e.to_string();
             // The parser says "Elements not properly nested" or "No elements found" without a
@@ -72,8 +135,15 @@ impl RobotModel {
                 message: located(message),
             }
         })?;
-        build(&robot, base)
+        let model = build(&robot, base, &mut repairs)?;
+        Ok((model, repairs.list))
     }
+}
+
+/// The loading mode and what it repaired so far.
+struct Repairs {
+    strict: bool,
+    list: Vec<Repair>,
 }
 
 fn finite(
@@ -182,7 +252,7 @@ fn shape(
     })
 }
 
-fn inertial(link: &urdf_rs::Link) -> Result<Inertial, ModelError> {
+fn inertial(link: &urdf_rs::Link, repairs: &mut Repairs) -> Result<Inertial, ModelError> {
     let element = || format!("link '{}' inertial", link.name);
     let i = &link.inertial;
     let origin = pose(&element, &i.origin)?;
@@ -193,7 +263,7 @@ fn inertial(link: &urdf_rs::Link) -> Result<Inertial, ModelError> {
         "inertia",
         &[t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz],
     )?;
-    let inertia = Matrix3::new(
+    let mut inertia = Matrix3::new(
         t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
     );
     if i.mass.value < 0.0 {
@@ -204,7 +274,11 @@ fn inertial(link: &urdf_rs::Link) -> Result<Inertial, ModelError> {
         });
     }
     if i.mass.value > 0.0 {
-        check_inertia(&link.name, &inertia)?;
+        if repairs.strict {
+            check_inertia(&link.name, &inertia)?;
+        } else {
+            inertia = repair_inertia(&link.name, &inertia, &mut repairs.list)?;
+        }
     } else {
         // A massless link (a frame) needs no inertia, but whatever it gives is merged into the
         // body it is fixed to: a negative principal moment would make that body unphysical.
@@ -251,6 +325,50 @@ fn check_inertia(link: &str, inertia: &Matrix3<f64>) -> Result<(), ModelError> {
     Ok(())
 }
 
+/// Lenient [`check_inertia`]: clamps principal moments a rounding error below zero (see
+/// [`ROUND_OFF_RELATIVE`]) and reports a singular tensor or a broken triangle inequality instead
+/// of refusing it. A moment clearly below zero is still refused: no tool makes sense of it.
+fn repair_inertia(
+    link: &str,
+    inertia: &Matrix3<f64>,
+    repairs: &mut Vec<Repair>,
+) -> Result<Matrix3<f64>, ModelError> {
+    let principal = principal_moments(inertia);
+    let tolerance = (ROUND_OFF_RELATIVE * inertia.trace().abs()).max(ROUND_OFF_ABSOLUTE);
+    let mut out = *inertia;
+    let mut moments = principal;
+    if principal[0] < 0.0 {
+        if principal[0] < -tolerance {
+            return Err(ModelError::InertiaNotPositiveDefinite {
+                link: link.to_owned(),
+                principal,
+            });
+        }
+        let eigen = SymmetricEigen::new(*inertia);
+        let clamped = eigen.eigenvalues.map(|l| l.max(0.0));
+        let v = &eigen.eigenvectors;
+        let rebuilt = v * Matrix3::from_diagonal(&clamped) * v.transpose();
+        out = (rebuilt + rebuilt.transpose()) * 0.5;
+        moments = principal.map(|l| l.max(0.0));
+        repairs.push(Repair::ClampedEigenvalues {
+            link: link.to_owned(),
+            principal,
+        });
+    } else if principal[0] == 0.0 {
+        repairs.push(Repair::SingularInertia {
+            link: link.to_owned(),
+            principal,
+        });
+    }
+    if moments[0] + moments[1] < moments[2] * (1.0 - TRIANGLE_TOLERANCE) {
+        repairs.push(Repair::TriangleInequality {
+            link: link.to_owned(),
+            principal: moments,
+        });
+    }
+    Ok(out)
+}
+
 fn joint_kind(j: &urdf_rs::Joint) -> Result<JointKind, ModelError> {
     Ok(match j.joint_type {
         urdf_rs::JointType::Revolute => JointKind::Revolute,
@@ -267,7 +385,11 @@ fn joint_kind(j: &urdf_rs::Joint) -> Result<JointKind, ModelError> {
     })
 }
 
-fn limits(j: &urdf_rs::Joint, kind: JointKind) -> Result<JointLimits, ModelError> {
+fn limits(
+    j: &urdf_rs::Joint,
+    kind: JointKind,
+    repairs: &mut Repairs,
+) -> Result<JointLimits, ModelError> {
     let element = || format!("joint '{}' limit", j.name);
     let l = &j.limit;
     not_nan(
@@ -296,14 +418,23 @@ fn limits(j: &urdf_rs::Joint, kind: JointKind) -> Result<JointLimits, ModelError
     match kind {
         JointKind::Revolute | JointKind::Prismatic => {
             if l.lower == 0.0 && l.upper == 0.0 && l.effort == 0.0 && l.velocity == 0.0 {
-                return Err(ModelError::MissingLimits {
+                let kind = if kind == JointKind::Revolute {
+                    "revolute"
+                } else {
+                    "prismatic"
+                };
+                if repairs.strict {
+                    return Err(ModelError::MissingLimits {
+                        joint: j.name.clone(),
+                        kind,
+                    });
+                }
+                // No limits at all (±∞), as pinocchio gives a joint whose URDF says none.
+                repairs.list.push(Repair::AssumedLimits {
                     joint: j.name.clone(),
-                    kind: if kind == JointKind::Revolute {
-                        "revolute"
-                    } else {
-                        "prismatic"
-                    },
+                    kind,
                 });
+                return Ok(JointLimits::unlimited());
             }
             if l.lower > l.upper {
                 return Err(ModelError::InvertedLimits {
@@ -324,7 +455,11 @@ fn limits(j: &urdf_rs::Joint, kind: JointKind) -> Result<JointLimits, ModelError
 
 // The URDF → model stages (names, tree, order, links, joints, mimics, bodies) share index maps.
 #[allow(clippy::too_many_lines)]
-fn build(robot: &urdf_rs::Robot, base: BaseJoint) -> Result<RobotModel, ModelError> {
+fn build(
+    robot: &urdf_rs::Robot,
+    base: BaseJoint,
+    repairs: &mut Repairs,
+) -> Result<RobotModel, ModelError> {
     if robot.links.is_empty() {
         return Err(ModelError::NoLinks {
             robot: robot.name.clone(),
@@ -460,7 +595,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseJoint) -> Result<RobotModel, ModelErr
     let mut links = Vec::with_capacity(link_order.len());
     for &old in &link_order {
         let l = &robot.links[old];
-        let inertial = inertial(l)?;
+        let inertial = inertial(l, repairs)?;
         let collisions = l
             .collision
             .iter()
@@ -490,7 +625,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseJoint) -> Result<RobotModel, ModelErr
         let kind = joint_kind(j)?;
         let element = || format!("joint '{}'", j.name);
         let origin = pose(&element, &j.origin)?;
-        let limits = limits(j, kind)?;
+        let limits = limits(j, kind, repairs)?;
         let dynamics = match &j.dynamics {
             Some(d) => {
                 finite(
@@ -664,6 +799,12 @@ fn build(robot: &urdf_rs::Robot, base: BaseJoint) -> Result<RobotModel, ModelErr
         let body = &mut bodies[link.body];
         body.inertia = body.inertia.combine(&i);
     }
+    // The mass of each body's subtree (bodies come after their parents).
+    let mut subtree_mass: Vec<f64> = bodies.iter().map(|b| b.inertia.mass).collect();
+    for bi in (1..bodies.len()).rev() {
+        let parent = bodies[bi].parent.expect("non-root body has a parent");
+        subtree_mass[parent] += subtree_mass[bi];
+    }
     for (bi, body) in bodies.iter().enumerate() {
         if bi == 0 && !floating {
             continue;
@@ -690,10 +831,41 @@ fn build(robot: &urdf_rs::Robot, base: BaseJoint) -> Result<RobotModel, ModelErr
             .concat(),
         )?;
         if body.inertia.mass <= 0.0 {
-            return Err(ModelError::NonPositiveMass {
+            // Lenient: a massless body is fine for kinematics and, with mass beyond it, for
+            // dynamics (its joint still moves inertia); with none, the mass matrix is singular.
+            // A massless floating base is refused all the same: its six coordinates and its
+            // first joints would move the same inertia (a singular mass matrix).
+            let reason = if repairs.strict {
+                Some("a moving link (with the links fixed to it) needs mass > 0")
+            } else if bi == 0 {
+                Some("a floating base (with the links fixed to it) needs mass > 0")
+            } else if subtree_mass[bi] <= 0.0 {
+                Some("a moving link with no mass beyond it needs mass > 0 (its joint would move no inertia)")
+            } else {
+                None
+            };
+            if let Some(reason) = reason {
+                return Err(ModelError::NonPositiveMass {
+                    link: links[body.link].name.clone(),
+                    mass: body.inertia.mass,
+                    reason,
+                });
+            }
+            repairs.list.push(Repair::MasslessBody {
                 link: links[body.link].name.clone(),
-                mass: body.inertia.mass,
-                reason: "a moving link (with the links fixed to it) needs mass > 0",
+            });
+        }
+    }
+    // Massless links on fixed joints are frames of the body they are fixed to.
+    for link in &links {
+        let on_fixed_joint = link
+            .parent_joint
+            .is_some_and(|j| joints[j].kind == JointKind::Fixed);
+        let i = &link.inertial;
+        if on_fixed_joint && i.mass == 0.0 && i.inertia.iter().all(|&x| x == 0.0) {
+            repairs.list.push(Repair::MergedFrame {
+                link: link.name.clone(),
+                body: links[bodies[link.body].link].name.clone(),
             });
         }
     }

@@ -192,6 +192,83 @@ fn scan_with_limit(xml: &str, max_depth: usize) -> Scan {
     }
 }
 
+/// `xml` without its `<texture>` elements that have no `filename` attribute (`<texture/>`,
+/// `<texture></texture>`), and where each one was. `urdf-rs` refuses them ("missing field
+/// `filename`"); the ROS parser ignores them. Borrows `xml` when there is none.
+pub(super) fn drop_empty_textures(xml: &str) -> (std::borrow::Cow<'_, str>, Vec<Position>) {
+    const OPEN: &[u8] = b"<texture";
+    const CLOSE: &[u8] = b"</texture>";
+    let bytes = xml.as_bytes();
+    let mut cuts: Vec<(usize, usize)> = Vec::new();
+    let mut from = 0;
+    while let Some(start) = find(bytes, from, OPEN) {
+        // Not inside a comment (a comment may well mention `<texture/>`).
+        let mut in_comment = None;
+        let mut at = from;
+        while let Some(comment) = find(&bytes[..start], at, b"<!--") {
+            match find(bytes, comment + 4, b"-->") {
+                Some(end) if end < start => at = end + 3,
+                end => {
+                    in_comment = Some(end);
+                    break;
+                }
+            }
+        }
+        match in_comment {
+            Some(Some(end)) => {
+                from = end + 3;
+                continue;
+            }
+            Some(None) => break,
+            None => {}
+        }
+        from = start + OPEN.len();
+        // The whole name: `<texture` followed by whitespace, `/` or `>`.
+        let after = bytes.get(from).copied();
+        if !matches!(
+            after,
+            Some(b'/' | b'>') | Some(b' ' | b'\t' | b'\n' | b'\r')
+        ) {
+            continue;
+        }
+        let Some(end) = tag_end(bytes, from) else {
+            break;
+        };
+        let tag = &bytes[from..end];
+        let has_filename = tag.windows(b"filename".len()).any(|w| w == b"filename");
+        if has_filename {
+            continue;
+        }
+        let stop = if bytes[end - 1] == b'/' {
+            end + 1
+        } else {
+            // `<texture>` … `</texture>` with nothing but whitespace between.
+            let body_end = find(bytes, end + 1, CLOSE);
+            match body_end {
+                Some(c) if bytes[end + 1..c].iter().all(u8::is_ascii_whitespace) => c + CLOSE.len(),
+                _ => continue,
+            }
+        };
+        cuts.push((start, stop));
+        from = stop;
+    }
+    if cuts.is_empty() {
+        return (std::borrow::Cow::Borrowed(xml), Vec::new());
+    }
+    let mut out = String::with_capacity(xml.len());
+    let mut kept = 0;
+    for &(start, stop) in &cuts {
+        out.push_str(&xml[kept..start]);
+        kept = stop;
+    }
+    out.push_str(&xml[kept..]);
+    let at = cuts
+        .iter()
+        .map(|&(start, _)| position(xml, start))
+        .collect();
+    (std::borrow::Cow::Owned(out), at)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -223,6 +300,32 @@ mod tests {
         let xml = r#"<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY a "b">]>
             <!-- <a><a><a> --><robot name="a>b"><link name='l'/><![CDATA[<a><a>]]></robot>"#;
         assert_eq!(scan_with_limit(xml, 1), Scan::Fine);
+    }
+
+    #[test]
+    fn empty_textures_are_dropped_and_located() {
+        let xml = "<material name=\"m\">\n  <texture/><texture filename=\"a.png\"/><texture>\n  </texture><textures/></material>";
+        let (out, at) = drop_empty_textures(xml);
+        assert_eq!(
+            out,
+            "<material name=\"m\">\n  <texture filename=\"a.png\"/><textures/></material>"
+        );
+        assert_eq!(
+            at,
+            [
+                Position { line: 2, column: 3 },
+                Position {
+                    line: 2,
+                    column: 40
+                }
+            ]
+        );
+        let (same, none) = drop_empty_textures("<robot name=\"r\"/>");
+        assert!(matches!(same, std::borrow::Cow::Borrowed(_)) && none.is_empty());
+        let (same, none) = drop_empty_textures(
+            "<!-- a <texture/> --><robot name=\"r\"><!-- <texture/> --></robot>",
+        );
+        assert!(matches!(same, std::borrow::Cow::Borrowed(_)) && none.is_empty());
     }
 
     #[test]
