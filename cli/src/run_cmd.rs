@@ -3,12 +3,15 @@
 
 use std::path::{Path, PathBuf};
 
-use signbot::control::episode::{Episode, EpisodeConfig, EpisodeRunner, StartPose};
+use signbot::control::episode::{
+    Episode, EpisodeConfig, EpisodeRunner, StartPose, MAX_EPISODE_TICKS,
+};
 use signbot::control::randomize::{Pushes, Randomization};
 use signbot::control::{
     AnkleBalance, DecoupledController, LowerBodyController, PdStand, ReferenceSampler, WholeBodyPd,
 };
 use signbot::embodiment::{EmbodimentSpec, LowerBodyKind};
+use signbot::limits;
 use signbot::motion::io::{read_motion, read_reference, read_smplx_model, SmplxModel};
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::{HumanMotion, RobotReference, SmplxClip};
@@ -253,7 +256,50 @@ pub(crate) fn retarget_motion(
     }
 }
 
+/// Checks the numeric flags before any work: the rates against [`limits::RATE_RANGE`], the
+/// duration against [`limits::MAX_DURATION_SECONDS`] (and the ticks it makes at the given
+/// control rate), the start time for a finite, non-negative value.
+fn check_numbers(args: &RunArgs) -> Result<(), String> {
+    for (flag, hz) in [
+        ("--physics-hz", args.physics_hz),
+        ("--control-hz", args.control_hz),
+    ] {
+        if let Some(hz) = hz {
+            limits::check_rate(flag, hz)?;
+        }
+    }
+    if let Some(seconds) = args.duration {
+        let max = limits::MAX_DURATION_SECONDS;
+        if !(seconds.is_finite() && seconds > 0.0 && seconds <= max) {
+            return Err(format!(
+                "--duration is {} s: accepted are more than 0 and at most {max} s (24 hours)",
+                limits::readable(seconds)
+            ));
+        }
+        if let Some(hz) = args.control_hz {
+            let ticks = (seconds * hz).floor();
+            if ticks > MAX_EPISODE_TICKS as f64 {
+                return Err(format!(
+                    "--duration {} s at --control-hz {} is {} control ticks, over the limit of {MAX_EPISODE_TICKS}",
+                    limits::readable(seconds),
+                    limits::readable(hz),
+                    limits::readable(ticks)
+                ));
+            }
+        }
+    }
+    let start = args.start_time;
+    if !(start.is_finite() && start >= 0.0) {
+        return Err(format!(
+            "--start-time is {} s: expected a finite time of 0 s or more",
+            limits::readable(start)
+        ));
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
+    check_numbers(args)?;
     check_outputs(args)?;
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
@@ -283,9 +329,7 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     }
     let mut world_spec = WorldSpec::for_embodiment(&spec).with_seed(args.seed);
     if let Some(hz) = args.physics_hz {
-        if !(hz.is_finite() && hz > 0.0) {
-            return Err(format!("--physics-hz {hz}: expected a positive rate"));
-        }
+        // Checked by `check_numbers`.
         world_spec = world_spec.with_dt(1.0 / hz);
     }
     let mut world = backend

@@ -192,6 +192,9 @@ fn soak_keeps_memory_flat_over_repeated_turns() {
     let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let samples = v["samples"].as_array().unwrap();
     assert!(samples.len() >= 2, "{v}");
-    assert!(samples.last().unwrap()["turns"].as_u64().unwrap() >= 2, "{v}");
+    assert!(
+        samples.last().unwrap()["turns"].as_u64().unwrap() >= 2,
+        "{v}"
+    );
     assert!(v["growth_mb"].as_f64().unwrap() <= v["max_growth_mb"].as_f64().unwrap());
 }

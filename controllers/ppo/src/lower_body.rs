@@ -11,6 +11,7 @@ use signbot::control::observation::ObservationLayout;
 use signbot::control::policy::{ActionConfig, PolicyLowerBody};
 use signbot::control::LowerBodyController;
 use signbot::embodiment::EmbodimentSpec;
+use signbot::limits;
 
 use crate::sim_env::LowerBase;
 use crate::{PpoError, PpoPolicy};
@@ -36,10 +37,22 @@ pub struct LowerBodyFile {
 }
 
 impl LowerBodyFile {
-    /// Reads `dir/lower_body.json`.
+    /// Reads `dir/lower_body.json`: a regular file of at most [`limits::MAX_TEXT_BYTES`] (a
+    /// device, a FIFO, a folder or a larger file is refused before it is read).
     pub fn read(dir: &Path) -> Result<Self, PpoError> {
         let path = dir.join(LOWER_BODY_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|e| PpoError::io(&path, e))?;
+        let text = limits::read_to_string_bounded(&path, limits::MAX_TEXT_BYTES).map_err(|e| {
+            match e {
+                limits::InputError::Io { source, .. } => PpoError::io(&path, source),
+                // Its message names the path already: say only what is wrong.
+                e => PpoError::format(
+                    &path,
+                    e.to_string()
+                        .trim_start_matches(&format!("{}: ", path.display()))
+                        .to_owned(),
+                ),
+            }
+        })?;
         serde_json::from_str(&text).map_err(|e| PpoError::format(&path, e.to_string()))
     }
 }

@@ -38,7 +38,7 @@
 //! translation and body joints 1–11 (hips, spine, legs) are set to zero in both clips first, as
 //! SOKE's decoder does (its motion features leave them out), so only the upper body enters.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
 use super::MetricsError;
 use signbot_core::motion::skeleton::{HumanSkeleton, HAND_KEYPOINT_COUNT};
@@ -354,8 +354,8 @@ fn check_alignment(alignment: Alignment, joints: usize) -> Result<(), MetricsErr
 }
 
 /// Bound on the frame pairs one DTW compares (n × m): 4 million, about 2,000 × 2,000 frames
-/// (67 s at 30 fps). Time and memory grow as n × m (a per-frame alignment and error per pair, two
-/// f64 per pair); past it [`dtw`] and [`dtw_error`] refuse with [`MetricsError::TooLong`]
+/// (67 s at 30 fps). Time and memory grow as n × m (a per-frame alignment and error per pair, one
+/// f64 per pair: the accumulated cost the path is traced back through); past it [`dtw`] and [`dtw_error`] refuse with [`MetricsError::TooLong`]
 /// before computing anything.
 pub const MAX_DTW_CELLS: usize = 4_000_000;
 
@@ -495,25 +495,289 @@ pub fn dtw_error(
     check_alignment(alignment, pred.joints())?;
     let (n, m) = (pred.frames(), reference.frames());
     check_dtw_size(n, m)?;
-    let mut costs = Vec::with_capacity(n * m);
-    for i in 0..n {
-        let x = pred.frame(i);
-        if alignment == Alignment::Procrustes {
-            // The scale needs spread-out source points; say which frame has none.
-            umeyama(x, x).map_err(|_| MetricsError::Degenerate {
-                what: format!("prediction frame {i} (all joints coincide)"),
-            })?;
+    match alignment {
+        Alignment::Procrustes => {
+            let x = Centered::of(pred, true)?;
+            let y = Centered::of(reference, false)?;
+            let joints: Vec<usize> =
+                subset.map_or_else(|| (0..pred.joints()).collect(), <[_]>::to_vec);
+            dtw(n, m, |i, j| procrustes_error(&x, i, &y, j, &joints))
         }
-        for j in 0..m {
-            costs.push(frame_error_unchecked(
-                x,
-                reference.frame(j),
-                alignment,
-                subset,
-            )?);
+        _ => {
+            let root = match alignment {
+                Alignment::Translation { joint } => Some(joint),
+                _ => None,
+            };
+            let x = Relative::of(pred, root, subset);
+            let y = Relative::of(reference, root, subset);
+            dtw(n, m, |i, j| {
+                let (a, b) = (x.frame(i), y.frame(j));
+                a.iter().zip(b).map(|(p, q)| (p - q).norm()).sum::<f64>() / a.len() as f64
+            })
         }
     }
-    dtw(n, m, |i, j| costs[i * m + j])
+}
+
+/// The evaluated joints of every frame relative to the alignment joint (or as they are), for the
+/// translation-aligned and unaligned costs: computed once per frame, not once per frame pair.
+struct Relative {
+    points: Vec<Vector3<f64>>,
+    width: usize,
+}
+
+impl Relative {
+    fn of(seq: &KeypointSeq, root: Option<usize>, subset: Option<&[usize]>) -> Self {
+        let all: Vec<usize>;
+        let joints = match subset {
+            Some(w) => w,
+            None => {
+                all = (0..seq.joints()).collect();
+                &all
+            }
+        };
+        let mut points = Vec::with_capacity(seq.frames() * joints.len());
+        for f in 0..seq.frames() {
+            let x = seq.frame(f);
+            let origin = root.map_or_else(Vector3::zeros, |r| x[r]);
+            points.extend(joints.iter().map(|&j| x[j] - origin));
+        }
+        Self {
+            points,
+            width: joints.len(),
+        }
+    }
+
+    fn frame(&self, f: usize) -> &[Vector3<f64>] {
+        &self.points[f * self.width..(f + 1) * self.width]
+    }
+}
+
+/// Every frame's joints about their centroid, and their variance: what the Umeyama fit of a
+/// frame pair needs of each frame, computed once per frame.
+struct Centered {
+    points: Vec<Vector3<f64>>,
+    variance: Vec<f64>,
+    joints: usize,
+}
+
+impl Centered {
+    /// `source`: the prediction, whose frames must be spread out (the fit's scale divides by
+    /// their variance).
+    fn of(seq: &KeypointSeq, source: bool) -> Result<Self, MetricsError> {
+        let joints = seq.joints();
+        let n = joints as f64;
+        let mut points = Vec::with_capacity(seq.frames() * joints);
+        let mut variance = Vec::with_capacity(seq.frames());
+        for f in 0..seq.frames() {
+            let x = seq.frame(f);
+            let mu = x.iter().sum::<Vector3<f64>>() / n;
+            let start = points.len();
+            points.extend(x.iter().map(|p| p - mu));
+            let var = points[start..]
+                .iter()
+                .map(|d| d.norm_squared())
+                .sum::<f64>()
+                / n;
+            if source && (var <= 0.0 || !var.is_finite()) {
+                // The scale needs spread-out source points; say which frame has none.
+                return Err(MetricsError::Degenerate {
+                    what: format!("prediction frame {f} (all joints coincide)"),
+                });
+            }
+            variance.push(var);
+        }
+        Ok(Self {
+            points,
+            variance,
+            joints,
+        })
+    }
+
+    fn frame(&self, f: usize) -> &[Vector3<f64>] {
+        &self.points[f * self.joints..(f + 1) * self.joints]
+    }
+}
+
+/// [`frame_error`] with [`Alignment::Procrustes`] of prediction frame `i` and reference frame `j`
+/// over `joints`, from their centered points: the same fit as [`umeyama`], its translation
+/// folded into the centering.
+fn procrustes_error(x: &Centered, i: usize, y: &Centered, j: usize, joints: &[usize]) -> f64 {
+    let (dx, dy) = (x.frame(i), y.frame(j));
+    let mut h = [[0.0; 3]; 3];
+    for (p, q) in dx.iter().zip(dy) {
+        for (r, row) in h.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v += p[r] * q[c];
+            }
+        }
+    }
+    let n = x.joints as f64;
+    let h = Matrix3::from_fn(|r, c| h[r][c] / n);
+    let bound = (x.variance[i] * y.variance[j]).sqrt();
+    let (rotation, trace) = quaternion_fit(&h, bound).unwrap_or_else(|| svd_fit(&h));
+    let scaled = rotation * (trace / x.variance[i]);
+    joints
+        .iter()
+        .map(|&k| (scaled * dx[k] - dy[k]).norm())
+        .sum::<f64>()
+        / joints.len() as f64
+}
+
+/// [`umeyama`]'s rotation for the cross-covariance `h` = mean of dx dyᵀ, by its SVD, and the
+/// largest trace of `rotation · h` over rotations (the singular values' sum, the smallest negated
+/// for a reflection).
+fn svd_fit(h: &Matrix3<f64>) -> (Matrix3<f64>, f64) {
+    let svd = h.svd(true, true);
+    let (Some(u), Some(mut v_t)) = (svd.u, svd.v_t) else {
+        unreachable!("both factors were requested");
+    };
+    let mut s = svd.singular_values;
+    let mut rotation = v_t.transpose() * u.transpose();
+    if rotation.determinant() < 0.0 {
+        let k = s.imin();
+        s[k] = -s[k];
+        for c in 0..3 {
+            v_t[(k, c)] = -v_t[(k, c)];
+        }
+        rotation = v_t.transpose() * u.transpose();
+    }
+    (rotation, s.sum())
+}
+
+/// The same fit as [`svd_fit`] by Horn's quaternion method, several times faster: the largest
+/// eigenvalue of Horn's 4 × 4 matrix (the largest trace of `rotation · h`) by Newton's method on
+/// its characteristic polynomial from `bound` (≥ it: √(var x · var y)), its eigenvector (the
+/// rotation's quaternion) from the adjugate of `K − λI`. `None` where the eigenvalue is not
+/// well separated (the eigenvector is then ill-conditioned) or the fit degenerate: the SVD
+/// decides those.
+fn quaternion_fit(h: &Matrix3<f64>, bound: f64) -> Option<(Matrix3<f64>, f64)> {
+    if !(bound.is_finite() && bound > 1e-150) {
+        return None;
+    }
+    let k = horn_matrix(h);
+    let k2 = k * k;
+    // λ⁴ + c2 λ² + c1 λ + c0 (K is traceless): Newton's identities.
+    let c2 = -0.5 * k2.trace();
+    // tr K³ = Σ (K²)ᵢⱼ Kⱼᵢ, K symmetric.
+    let c1 = -k2.dot(&k) / 3.0;
+    let c0 = adjugate(&k).1;
+    let mut lambda = bound * (1.0 + 1e-12);
+    let mut converged = false;
+    for _ in 0..100 {
+        let l2 = lambda * lambda;
+        let p = (l2 + c2) * l2 + c1 * lambda + c0;
+        let dp = (4.0 * l2 + 2.0 * c2) * lambda + c1;
+        if dp <= 0.0 {
+            break;
+        }
+        let next = lambda - p / dp;
+        if (lambda - next).abs() <= 1e-14 * bound {
+            lambda = next;
+            converged = true;
+            break;
+        }
+        lambda = next;
+    }
+    if !converged {
+        return None;
+    }
+    // The adjugate's columns are each the eigenvector times a factor: take the largest.
+    let (adj, _) = adjugate(&(k - Matrix4::identity() * lambda));
+    let best = adj
+        .column_iter()
+        .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
+        .map(|c| c.into_owned())
+        .unwrap_or_else(Vector4::zeros);
+    // Its size is the product of the gaps to the other eigenvalues (bound³ at most): a small one
+    // is a near-repeated eigenvalue.
+    let separated = best.norm() > 1e-3 * bound * bound * bound;
+    if !separated {
+        return None;
+    }
+    let q = best.normalize();
+    Some((quaternion_rotation(&q), lambda))
+}
+
+/// Horn's symmetric matrix of the cross-covariance `h` (h\[a\]\[b\] = mean of dx_a dy_b): its
+/// largest eigenvalue is the largest `trace(R h)` over rotations R, its eigenvector R's
+/// quaternion (w, x, y, z).
+fn horn_matrix(h: &Matrix3<f64>) -> Matrix4<f64> {
+    let s = |a: usize, b: usize| h[(a, b)];
+    let (xx, xy, xz) = (s(0, 0), s(0, 1), s(0, 2));
+    let (yx, yy, yz) = (s(1, 0), s(1, 1), s(1, 2));
+    let (zx, zy, zz) = (s(2, 0), s(2, 1), s(2, 2));
+    Matrix4::new(
+        xx + yy + zz,
+        yz - zy,
+        zx - xz,
+        xy - yx,
+        yz - zy,
+        xx - yy - zz,
+        xy + yx,
+        zx + xz,
+        zx - xz,
+        xy + yx,
+        -xx + yy - zz,
+        yz + zy,
+        xy - yx,
+        zx + xz,
+        yz + zy,
+        -xx - yy + zz,
+    )
+}
+
+/// The adjugate and the determinant of a 4 × 4 matrix, from its 2 × 2 minors (Laplace
+/// expansion along the first two rows).
+fn adjugate(m: &Matrix4<f64>) -> (Matrix4<f64>, f64) {
+    let a = |r: usize, c: usize| m[(r, c)];
+    let s0 = a(0, 0) * a(1, 1) - a(1, 0) * a(0, 1);
+    let s1 = a(0, 0) * a(1, 2) - a(1, 0) * a(0, 2);
+    let s2 = a(0, 0) * a(1, 3) - a(1, 0) * a(0, 3);
+    let s3 = a(0, 1) * a(1, 2) - a(1, 1) * a(0, 2);
+    let s4 = a(0, 1) * a(1, 3) - a(1, 1) * a(0, 3);
+    let s5 = a(0, 2) * a(1, 3) - a(1, 2) * a(0, 3);
+    let c5 = a(2, 2) * a(3, 3) - a(3, 2) * a(2, 3);
+    let c4 = a(2, 1) * a(3, 3) - a(3, 1) * a(2, 3);
+    let c3 = a(2, 1) * a(3, 2) - a(3, 1) * a(2, 2);
+    let c2 = a(2, 0) * a(3, 3) - a(3, 0) * a(2, 3);
+    let c1 = a(2, 0) * a(3, 2) - a(3, 0) * a(2, 2);
+    let c0 = a(2, 0) * a(3, 1) - a(3, 0) * a(2, 1);
+    let det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
+    let adj = Matrix4::new(
+        a(1, 1) * c5 - a(1, 2) * c4 + a(1, 3) * c3,
+        -a(0, 1) * c5 + a(0, 2) * c4 - a(0, 3) * c3,
+        a(3, 1) * s5 - a(3, 2) * s4 + a(3, 3) * s3,
+        -a(2, 1) * s5 + a(2, 2) * s4 - a(2, 3) * s3,
+        -a(1, 0) * c5 + a(1, 2) * c2 - a(1, 3) * c1,
+        a(0, 0) * c5 - a(0, 2) * c2 + a(0, 3) * c1,
+        -a(3, 0) * s5 + a(3, 2) * s2 - a(3, 3) * s1,
+        a(2, 0) * s5 - a(2, 2) * s2 + a(2, 3) * s1,
+        a(1, 0) * c4 - a(1, 1) * c2 + a(1, 3) * c0,
+        -a(0, 0) * c4 + a(0, 1) * c2 - a(0, 3) * c0,
+        a(3, 0) * s4 - a(3, 1) * s2 + a(3, 3) * s0,
+        -a(2, 0) * s4 + a(2, 1) * s2 - a(2, 3) * s0,
+        -a(1, 0) * c3 + a(1, 1) * c1 - a(1, 2) * c0,
+        a(0, 0) * c3 - a(0, 1) * c1 + a(0, 2) * c0,
+        -a(3, 0) * s3 + a(3, 1) * s1 - a(3, 2) * s0,
+        a(2, 0) * s3 - a(2, 1) * s1 + a(2, 2) * s0,
+    );
+    (adj, det)
+}
+
+/// The rotation of a unit quaternion (w, x, y, z).
+fn quaternion_rotation(q: &Vector4<f64>) -> Matrix3<f64> {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    Matrix3::new(
+        w * w + x * x - y * y - z * z,
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        w * w - x * x + y * y - z * z,
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        w * w - x * x - y * y + z * z,
+    )
 }
 
 /// DTW-JPE: [`dtw_error`] with the prediction translated onto the reference at joint `root`.

@@ -23,6 +23,7 @@ use signbot_control::{
 };
 use signbot_core::embodiment::{EmbodimentSpec, LowerBodyKind};
 use signbot_core::kinematics;
+use signbot_core::limits;
 use signbot_core::model::ModelData;
 use signbot_core::rotation::{quat_from_xyzw, roll_pitch_yaw, wrap_angle};
 use signbot_core::sim::{Command, DynamicsParams, RobotState, SimError, World};
@@ -185,6 +186,30 @@ pub enum EndReason {
         /// The backend's message.
         detail: String,
     },
+}
+
+/// A sentence for people: `the base fell to 0.412 m`, `the simulation diverged: …`.
+impl std::fmt::Display for EndReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Completed => write!(f, "it ran its full length"),
+            Self::Fell { height } => write!(f, "the base fell to {height:.3} m"),
+            Self::Tilted { tilt } => write!(
+                f,
+                "the base tilted {:.0}° from upright ({tilt:.3} rad)",
+                tilt.to_degrees()
+            ),
+            Self::DofErrorExceeded { error } => write!(
+                f,
+                "the tracked joints strayed {error:.3} rad from the reference"
+            ),
+            Self::NonFiniteState { detail } => {
+                write!(f, "the state held a NaN or an infinity ({detail})")
+            }
+            Self::ControllerFailed { detail } => write!(f, "the controller failed: {detail}"),
+            Self::Diverged { detail } => write!(f, "the simulation diverged: {detail}"),
+        }
+    }
 }
 
 impl EndReason {
@@ -540,6 +565,9 @@ impl EpisodeStepper {
         }
         let physics_hz = config.physics_hz.unwrap_or(spec.rates().physics_hz);
         let control_hz = config.control_hz.unwrap_or(spec.rates().control_hz);
+        // Before the divisibility check: 1e-300 Hz divides any rate, and sets the tick count.
+        limits::check_rate("the physics rate", physics_hz).map_err(|e| invalid("physics_hz", e))?;
+        limits::check_rate("the control rate", control_hz).map_err(|e| invalid("control_hz", e))?;
         let ratio = physics_hz / control_hz;
         if !(control_hz > 0.0 && ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9) {
             return Err(invalid(
@@ -660,6 +688,7 @@ impl EpisodeStepper {
                 ),
             });
         }
+        check_length(duration, self.control_hz)?;
         Ok(duration)
     }
 
@@ -1167,6 +1196,37 @@ impl EpisodeStepper {
     pub fn take_trajectory(&mut self) -> Option<Trajectory> {
         self.trajectory.take()
     }
+}
+
+/// Bound on the control ticks of one episode: [`limits::MAX_FRAMES`] (2 million, 11 hours at
+/// 50 Hz). A recorded trajectory holds a row per tick, as a motion clip holds one per frame.
+pub const MAX_EPISODE_TICKS: usize = limits::MAX_FRAMES;
+
+/// Refuses an episode of `duration` seconds at `control_hz` longer than
+/// [`limits::MAX_DURATION_SECONDS`] or than [`MAX_EPISODE_TICKS`] ticks, before anything is
+/// allocated or simulated for it.
+fn check_length(duration: f64, control_hz: f64) -> Result<(), ControlError> {
+    let invalid = |detail: String| ControlError::InvalidConfig {
+        what: "duration".into(),
+        detail,
+    };
+    let max = limits::MAX_DURATION_SECONDS;
+    if duration > max {
+        return Err(invalid(format!(
+            "{} s is longer than the limit of {max} s (24 hours)",
+            limits::readable(duration)
+        )));
+    }
+    let ticks = (duration * control_hz + 1e-9).floor();
+    if ticks > MAX_EPISODE_TICKS as f64 {
+        return Err(invalid(format!(
+            "{} s at {} Hz is {} control ticks, over the limit of {MAX_EPISODE_TICKS}",
+            limits::readable(duration),
+            limits::readable(control_hz),
+            limits::readable(ticks)
+        )));
+    }
+    Ok(())
 }
 
 /// Runs whole episodes of one embodiment.
