@@ -204,7 +204,7 @@ mod tests {
         ModelArgs {
             urdf: PathBuf::from(concat!(
                 env!("CARGO_MANIFEST_DIR"),
-                "/../sdk/core/tests/fixtures/urdf/lenient_leg.urdf"
+                "/../sdk/core/tests/fixtures/lenient/lenient_leg.urdf"
             )),
             fixed_base: false,
             json: true,

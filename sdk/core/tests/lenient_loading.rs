@@ -3,7 +3,7 @@
 //! the same files as before (those refusals are tested in `model_errors.rs`).
 //!
 //! One test per repair, each on a small inline URDF, then one against pinocchio on
-//! `fixtures/urdf/lenient_leg.urdf`, which has them all.
+//! `fixtures/lenient/lenient_leg.urdf`, which has them all.
 
 use signbot_core::dynamics;
 use signbot_core::kinematics;
@@ -443,7 +443,7 @@ fn empty_texture_is_dropped_with_its_position() {
 // All of them, against pinocchio ---------------------------------------------------------------
 
 fn fixture() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/urdf/lenient_leg.urdf")
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lenient/lenient_leg.urdf")
 }
 
 fn close(what: &str, ours: &[f64], pinocchio: &[f64], tolerance: f64) {
@@ -495,7 +495,7 @@ fn lenient_leg_reports_every_repair_and_strict_refuses_it() {
 fn lenient_leg_matches_pinocchio() {
     // The numbers are pinocchio 4.1's (target/pyenv/bin/python), with a <limit> added to
     // hip_roll since urdfdom refuses a revolute joint without one (limits do not enter these):
-    //   xml = open("sdk/core/tests/fixtures/urdf/lenient_leg.urdf").read().replace(
+    //   xml = open("sdk/core/tests/fixtures/lenient/lenient_leg.urdf").read().replace(
     //       '<axis xyz="1 0 0"/>',
     //       '<axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>')
     //   m = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer()); d = m.createData()
@@ -607,7 +607,7 @@ fn lenient_leg_matches_pinocchio() {
 fn mutated_lenient_leg_never_panics_when_lenient() {
     // Lenient loading takes paths strict loading never reaches (clamping, massless bodies,
     // dropped textures): hostile numbers and cut bytes must still give errors, not panics.
-    const SOURCE: &str = include_str!("fixtures/urdf/lenient_leg.urdf");
+    const SOURCE: &str = include_str!("fixtures/lenient/lenient_leg.urdf");
     const HOSTILE: [&str; 8] = [
         "NaN", "inf", "-inf", "-1", "0", "1e308", "-1e-300", "-1e-16",
     ];
