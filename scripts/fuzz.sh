@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Fuzzes signbot's readers of untrusted files (fuzz/fuzz_targets: pickle, npz, pose, native, urdf)
-# with cargo-fuzz (libFuzzer, the nightly toolchain), each for a bounded time with its memory
-# capped, starting from the repository's own fixtures. Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
+# with cargo-fuzz (libFuzzer on the stable toolchain: no sanitizer, since the readers are safe Rust;
+# panics, aborts, timeouts and memory past the cap are what it finds), each for a bounded time with
+# its memory capped, starting from the repository's own fixtures. Usage: scripts/fuzz.sh [SECONDS_PER_TARGET]
 # (default 30). A crash, a leak past the memory cap or a slow input fails the run and leaves the
 # input in target/fuzz-artifacts/<target>/: copy it into fuzz/regressions/<target>/, where the
 # ordinary test run replays it (sdk/*/tests/fuzz_regressions.rs), then fix the reader.
@@ -9,8 +10,8 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 seconds=${1:-30}
-# Every target's memory is capped well under the machine's: a reader that allocates past the
-# SDK's input limits (signbot_core::limits, 512 MiB by default) is a finding.
+# Every target's resident memory is capped well under the machine's (-rss_limit_mb): a reader that
+# allocates far past the SDK's input limits (signbot_core::limits, 512 MiB by default) is a finding.
 rss_mb=1536
 
 tools="$root/target/tools"
@@ -19,14 +20,10 @@ if [ ! -x "$tools/bin/cargo-fuzz" ]; then
   cargo install --quiet --locked cargo-fuzz --root "$tools"
 fi
 export PATH="$tools/bin:$PATH"
-if ! cargo +nightly --version >/dev/null 2>&1; then
-  echo "fuzzing needs the nightly toolchain (rustup toolchain install nightly)" >&2
-  exit 1
-fi
 
 fuzz_target_dir="$root/target/fuzz"
-echo "==> building the fuzz targets (nightly, address sanitizer)"
-cargo +nightly fuzz build --fuzz-dir fuzz -O --target-dir "$fuzz_target_dir"
+echo "==> building the fuzz targets"
+cargo fuzz build --fuzz-dir fuzz -O --sanitizer none --target-dir "$fuzz_target_dir"
 
 seed() {
   local target=$1
@@ -56,7 +53,7 @@ for target in pickle npz pose native urdf; do
   artifacts="$root/target/fuzz-artifacts/$target"
   mkdir -p "$artifacts"
   echo "==> fuzzing $target for ${seconds}s (memory cap ${rss_mb} MB)"
-  if ! cargo +nightly fuzz run --fuzz-dir fuzz -O --target-dir "$fuzz_target_dir" "$target" \
+  if ! cargo fuzz run --fuzz-dir fuzz -O --sanitizer none --target-dir "$fuzz_target_dir" "$target" \
       "${corpus[$target]}" -- \
       -max_total_time="$seconds" -rss_limit_mb="$rss_mb" -malloc_limit_mb="$rss_mb" \
       -timeout=10 -max_len=65536 -print_final_stats=1 \

@@ -57,7 +57,7 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps "${mujoco_feature[@]}
 echo "==> cargo test"
 cargo test --workspace "${mujoco_feature[@]}" --quiet --no-fail-fast
 
-echo "==> fuzzing the readers of untrusted files (cargo-fuzz, nightly; 30 s per target, memory capped)"
+echo "==> fuzzing the readers of untrusted files (cargo-fuzz, libFuzzer; 30 s per target, memory capped)"
 scripts/fuzz.sh 30
 
 echo "==> rapier's long tests (H1 standing, W1 on its wheels: ignored in debug builds)"
