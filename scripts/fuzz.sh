@@ -17,7 +17,7 @@ rss_mb=1536
 tools="$root/target/tools"
 if [ ! -x "$tools/bin/cargo-fuzz" ]; then
   echo "==> installing cargo-fuzz into $tools"
-  cargo install --quiet --locked cargo-fuzz --root "$tools"
+  cargo install --quiet --locked cargo-fuzz --version 0.13.2 --root "$tools"
 fi
 export PATH="$tools/bin:$PATH"
 
