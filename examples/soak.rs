@@ -21,18 +21,10 @@ use signbot::cerebral::{Generator, Responder, Speaker, Translator, Utterance};
 use signbot_cerebral::generate::{LexiconGenerator, SignBank};
 use signbot_cerebral::responder::ScriptedResponder;
 use signbot_cerebral::translate::LexiconTranslator;
-use signbot_examples::{backend, exit_code, perform, retarget, shipped_policy_dir, Error};
+use signbot_examples::{
+    backend, exit_code, perform, retarget, shipped_policy_dir, Error, CHECKOUT_CUSTOMER,
+};
 use signbot_mpc::{MpcConfig, WheeledMpc};
-
-/// The customer's side of the checkout dialogue, cycled.
-const CUSTOMER: &[&str] = &[
-    "hello",
-    "I want two milk and bread",
-    "no, that is all",
-    "no, thank you",
-    "card",
-    "goodbye",
-];
 
 /// Chat turns and episodes in one process, memory measured as it runs.
 #[derive(Debug, Parser)]
@@ -107,7 +99,7 @@ fn run(args: Args) -> Result<(), Error> {
     let mut samples = Vec::new();
     let (mut turns, mut episodes) = (0usize, 0usize);
     while start.elapsed() < end {
-        let line = CUSTOMER[turns % CUSTOMER.len()];
+        let line = CHECKOUT_CUSTOMER[turns % CHECKOUT_CUSTOMER.len()];
         // The customer signs; the robot reads the signs, answers and signs back.
         let mut signed = generator.generate(line)?;
         signed.text = None;
@@ -122,7 +114,7 @@ fn run(args: Args) -> Result<(), Error> {
             text: reply.clone(),
         });
         // A conversation that never ends keeps its last turns only, as a chat front end does.
-        if conversation.len() > 2 * CUSTOMER.len() {
+        if conversation.len() > 2 * CHECKOUT_CUSTOMER.len() {
             conversation.drain(..2);
         }
         let clip = generator.generate(&reply)?;

@@ -19,18 +19,9 @@ use signbot_cerebral::generate::LexiconGenerator;
 use signbot_cerebral::responder::ScriptedResponder;
 use signbot_examples::{
     backend, describe, describe_files, exit_code, perform, retarget, save, CommonArgs, Error,
+    CHECKOUT_CUSTOMER,
 };
 use signbot_mpc::{MpcConfig, WheeledMpc};
-
-/// The customer's side of the paper's checkout dialogue.
-const CUSTOMER: &[&str] = &[
-    "hello",
-    "I want two milk and bread",
-    "no, that is all",
-    "no, thank you",
-    "card",
-    "goodbye",
-];
 
 /// W1 as the paper's supermarket cashier: the scripted responder answers, W1 signs each reply
 /// with MPC holding its wheeled base.
@@ -53,7 +44,7 @@ fn run(args: Args) -> Result<(), Error> {
     let mut cashier = ScriptedResponder::cashier();
     let mut generator = LexiconGenerator::builtin()?;
     let turns: Vec<String> = if args.turns.is_empty() {
-        CUSTOMER.iter().map(|s| s.to_string()).collect()
+        CHECKOUT_CUSTOMER.iter().map(|s| s.to_string()).collect()
     } else {
         args.turns.clone()
     };

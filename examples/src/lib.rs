@@ -18,6 +18,17 @@ use signbot::embodiment::EmbodimentSpec;
 use signbot::motion::{RobotReference, SmplxClip};
 use signbot::sim::{PhysicsBackend, WorldSpec};
 
+/// The customer's side of the paper's supermarket checkout dialogue (the W1 cashier example
+/// and the soak test both play it).
+pub const CHECKOUT_CUSTOMER: &[&str] = &[
+    "hello",
+    "I want two milk and bread",
+    "no, that is all",
+    "no, thank you",
+    "card",
+    "goodbye",
+];
+
 /// Any error of an example, shown to the user as one line.
 pub type Error = Box<dyn std::error::Error + Send + Sync>;
 
