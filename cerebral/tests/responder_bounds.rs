@@ -2,9 +2,7 @@
 //! far longer than asked for, a reply full of reasoning blocks. A local server serves canned
 //! replies (no internet).
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::{TcpListener, TcpStream};
-use std::thread::{self, JoinHandle};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use signbot::cerebral::{Speaker, Utterance};
@@ -15,57 +13,7 @@ use signbot_cerebral::responder::{
 
 /// Serves `bodies` (HTTP 200, JSON) to successive connections, one request each.
 fn serve(bodies: Vec<String>) -> (String, JoinHandle<()>) {
-    let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
-    let url = format!("http://{}", listener.local_addr().unwrap());
-    let thread = thread::spawn(move || {
-        for body in bodies {
-            let Ok((stream, _)) = listener.accept() else {
-                return;
-            };
-            stream
-                .set_read_timeout(Some(Duration::from_secs(10)))
-                .unwrap();
-            if read_request(&stream).is_none() {
-                continue;
-            }
-            answer(stream, &body);
-        }
-    });
-    (url, thread)
-}
-
-fn read_request(stream: &TcpStream) -> Option<()> {
-    let mut reader = BufReader::new(stream);
-    let mut length = 0usize;
-    loop {
-        let mut line = String::new();
-        reader.read_line(&mut line).ok()?;
-        let line = line.trim_end();
-        if line.is_empty() {
-            break;
-        }
-        if let Some((name, value)) = line.split_once(':') {
-            if name.trim().eq_ignore_ascii_case("content-length") {
-                length = value.trim().parse().ok()?;
-            }
-        }
-    }
-    let mut body = vec![0; length];
-    reader.read_exact(&mut body).ok()
-}
-
-fn answer(mut stream: TcpStream, body: &str) {
-    let head = format!(
-        "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\
-         Connection: close\r\n\r\n",
-        body.len()
-    );
-    let _ = stream.write_all(head.as_bytes());
-    let _ = stream.write_all(body.as_bytes());
-    let _ = stream.flush();
-    let _ = stream.shutdown(std::net::Shutdown::Write);
-    let _ = stream.set_read_timeout(Some(Duration::from_secs(2)));
-    let _ = stream.read_to_end(&mut Vec::new());
+    signbot_testing::canned_http::serve(bodies, Duration::from_secs(10))
 }
 
 fn completion(content: &str) -> String {

@@ -7,8 +7,6 @@
 mod common;
 use common::signbot;
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::{TcpListener, TcpStream};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::time::Duration;
@@ -106,8 +104,6 @@ fn run_refuses_a_duration_over_24_hours_or_the_tick_limit() {
 
 /// Serves one OpenAI-compatible completion whose reply is `content`, to one request.
 fn serve_once(content: String) -> (String, std::thread::JoinHandle<()>) {
-    let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
-    let url = format!("http://{}", listener.local_addr().unwrap());
     let body = serde_json::json!({
         "choices": [{
             "index": 0,
@@ -116,52 +112,7 @@ fn serve_once(content: String) -> (String, std::thread::JoinHandle<()>) {
         }]
     })
     .to_string();
-    let thread = std::thread::spawn(move || {
-        let Ok((stream, _)) = listener.accept() else {
-            return;
-        };
-        stream
-            .set_read_timeout(Some(Duration::from_secs(30)))
-            .unwrap();
-        read_request(&stream);
-        answer(stream, &body);
-    });
-    (url, thread)
-}
-
-fn read_request(stream: &TcpStream) {
-    let mut reader = BufReader::new(stream);
-    let mut length = 0usize;
-    loop {
-        let mut line = String::new();
-        if reader.read_line(&mut line).is_err() {
-            return;
-        }
-        let line = line.trim_end();
-        if line.is_empty() {
-            break;
-        }
-        if let Some((name, value)) = line.split_once(':') {
-            if name.trim().eq_ignore_ascii_case("content-length") {
-                length = value.trim().parse().unwrap_or(0);
-            }
-        }
-    }
-    let _ = reader.read_exact(&mut vec![0; length]);
-}
-
-fn answer(mut stream: TcpStream, body: &str) {
-    let head = format!(
-        "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\
-         Connection: close\r\n\r\n",
-        body.len()
-    );
-    let _ = stream.write_all(head.as_bytes());
-    let _ = stream.write_all(body.as_bytes());
-    let _ = stream.flush();
-    let _ = stream.shutdown(std::net::Shutdown::Write);
-    let _ = stream.set_read_timeout(Some(Duration::from_secs(2)));
-    let _ = stream.read_to_end(&mut Vec::new());
+    signbot_testing::canned_http::serve(vec![body], Duration::from_secs(30))
 }
 
 #[test]

@@ -1,7 +1,10 @@
-//! Helpers shared by the workspace's backend tests (rapier, MuJoCo): the repository's
-//! embodiments and small robots as URDF text. Not a stable API.
+//! Helpers shared by the workspace's tests: the repository's embodiments and small robots as URDF
+//! text for the backend tests (rapier, MuJoCo), and a canned HTTP server for the chat responder's.
+//! Not a stable API.
 
 #![warn(missing_docs)]
+
+pub mod canned_http;
 
 use signbot_core::embodiment::EmbodimentSpec;
 
