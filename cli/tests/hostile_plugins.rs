@@ -68,21 +68,10 @@ fn good_plugin() -> &'static Path {
     static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
     LIBRARY.get_or_init(|| {
         let library = scratch().join("libcli_hostile_joints.so");
-        let sdk = root().join("sdk/plugin");
-        let output = Command::new("gcc")
-            .args(["-std=c11", "-O2", "-shared", "-fPIC", "-fvisibility=hidden"])
-            .arg(format!("-DSBT_NAME=\"{GOOD_NAME}\""))
-            .arg(format!("-I{}", sdk.join("include").display()))
-            .arg("-o")
-            .arg(&library)
-            .arg(sdk.join("tests/c_plugins/joints.c"))
-            .arg("-lm")
-            .output()
-            .unwrap_or_else(|e| panic!("cannot run gcc (it must be on the PATH): {e}"));
-        assert!(
-            output.status.success(),
-            "gcc failed:\n{}",
-            String::from_utf8_lossy(&output.stderr)
+        signbot_testing::plugins::compile_c_plugin(
+            "joints.c",
+            &library,
+            &[format!("-DSBT_NAME=\"{GOOD_NAME}\"")],
         );
         library
     })
@@ -235,18 +224,9 @@ fn chat_searching_for_a_plugin_backend_warns_about_a_truncated_plugin() {
     );
 }
 
-/// The test plugin that can abort the process (built into this binary's target directory).
+/// The test plugin that can abort the process (built in this test's profile).
 fn aborting_plugin() -> PathBuf {
-    let mut cmd = Command::new(env!("CARGO"));
-    cmd.args(["build", "--quiet", "-p", "signbot-test-plugin-panicking"]);
-    if !cfg!(debug_assertions) {
-        cmd.arg("--release");
-    }
-    assert!(cmd.status().expect("cargo runs").success());
-    let exe = PathBuf::from(env!("CARGO_BIN_EXE_signbot"));
-    exe.parent()
-        .unwrap()
-        .join("libsignbot_test_plugin_panicking.so")
+    signbot_testing::plugins::build_rust_plugin("signbot-test-plugin-panicking")
 }
 
 #[test]

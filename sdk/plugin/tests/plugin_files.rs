@@ -11,7 +11,6 @@
 #![cfg(target_os = "linux")]
 
 use std::path::{Path, PathBuf};
-use std::process::Command as Process;
 use std::sync::OnceLock;
 
 use signbot_plugin::{discover, Plugin, PluginError, PluginKind};
@@ -31,63 +30,21 @@ fn out_dir() -> &'static Path {
 fn c_plugin() -> &'static Path {
     static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
     LIBRARY.get_or_init(|| {
-        let sdk = Path::new(env!("CARGO_MANIFEST_DIR"));
         let library = out_dir().join(format!(
             "{}sbt_files_joints.{}",
             std::env::consts::DLL_PREFIX,
             std::env::consts::DLL_EXTENSION
         ));
-        let output = Process::new("gcc")
-            .args(["-std=c11", "-O2", "-shared", "-fPIC", "-fvisibility=hidden"])
-            .arg(format!("-I{}", sdk.join("include").display()))
-            .arg("-o")
-            .arg(&library)
-            .arg(sdk.join("tests/c_plugins/joints.c"))
-            .arg("-lm")
-            .output()
-            .unwrap_or_else(|e| panic!("cannot run gcc (it must be on the PATH): {e}"));
-        assert!(
-            output.status.success(),
-            "gcc failed:\n{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        signbot_testing::plugins::compile_c_plugin("joints.c", &library, &[]);
         library
     })
 }
 
 /// The Rust test plugin `signbot-test-plugin-panicking`, built with cargo in this profile.
 fn rust_plugin() -> &'static Path {
-    const PACKAGE: &str = "signbot-test-plugin-panicking";
     static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
     LIBRARY.get_or_init(|| {
-        let mut cargo = Process::new(env!("CARGO"));
-        cargo.current_dir(env!("CARGO_MANIFEST_DIR")).args([
-            "build",
-            "-p",
-            PACKAGE,
-            "--message-format=json-render-diagnostics",
-        ]);
-        if !cfg!(debug_assertions) {
-            cargo.arg("--release");
-        }
-        let output = cargo.output().expect("cargo runs");
-        assert!(
-            output.status.success(),
-            "cargo build -p {PACKAGE} failed:\n{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        let suffix = format!(".{}", std::env::consts::DLL_EXTENSION);
-        String::from_utf8_lossy(&output.stdout)
-            .lines()
-            .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
-            .filter(|m| {
-                m["reason"] == "compiler-artifact"
-                    && m["target"]["name"] == PACKAGE.replace('-', "_")
-            })
-            .flat_map(|m| m["filenames"].as_array().cloned().unwrap_or_default())
-            .filter_map(|f| f.as_str().map(PathBuf::from))
-            .find(|f| f.to_string_lossy().ends_with(&suffix))
-            .unwrap_or_else(|| panic!("cargo built no {suffix} library for {PACKAGE}"))
+        signbot_testing::plugins::build_rust_plugin("signbot-test-plugin-panicking")
     })
 }
 

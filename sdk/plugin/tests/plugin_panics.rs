@@ -7,7 +7,6 @@
 //! worlds panic in the call named by the spec option `panic_in`.
 
 use std::path::{Path, PathBuf};
-use std::process::Command as Process;
 use std::sync::OnceLock;
 
 use signbot_core::sim::{
@@ -20,40 +19,7 @@ const PACKAGE: &str = "signbot-test-plugin-panicking";
 /// Builds the panicking plugin (debug or release, as this test) and returns its library.
 fn library() -> &'static Path {
     static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
-    LIBRARY.get_or_init(|| {
-        let mut cargo = Process::new(env!("CARGO"));
-        cargo.current_dir(env!("CARGO_MANIFEST_DIR")).args([
-            "build",
-            "-p",
-            PACKAGE,
-            "--message-format=json-render-diagnostics",
-        ]);
-        if !cfg!(debug_assertions) {
-            cargo.arg("--release");
-        }
-        let output = cargo
-            .output()
-            .unwrap_or_else(|e| panic!("cannot run cargo to build {PACKAGE}: {e}"));
-        assert!(
-            output.status.success(),
-            "cargo build -p {PACKAGE} failed ({}):\n{}",
-            output.status,
-            String::from_utf8_lossy(&output.stderr)
-        );
-        let suffix = format!(".{}", std::env::consts::DLL_EXTENSION);
-        let stdout = String::from_utf8_lossy(&output.stdout);
-        stdout
-            .lines()
-            .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
-            .filter(|m| {
-                m["reason"] == "compiler-artifact"
-                    && m["target"]["name"] == PACKAGE.replace('-', "_")
-            })
-            .flat_map(|m| m["filenames"].as_array().cloned().unwrap_or_default())
-            .filter_map(|f| f.as_str().map(PathBuf::from))
-            .find(|f| f.to_string_lossy().ends_with(&suffix))
-            .unwrap_or_else(|| panic!("cargo built no {suffix} library for {PACKAGE}"))
-    })
+    LIBRARY.get_or_init(|| signbot_testing::plugins::build_rust_plugin(PACKAGE))
 }
 
 fn backend() -> DynBackend {

@@ -1,10 +1,12 @@
 //! Helpers shared by the workspace's tests: the repository's embodiments and small robots as URDF
-//! text for the backend tests (rapier, MuJoCo), and a canned HTTP server for the chat responder's.
+//! text for the backend tests (rapier, MuJoCo), a canned HTTP server for the chat responder's, and the
+//! test plugins built for the plugin tests.
 //! Not a stable API.
 
 #![warn(missing_docs)]
 
 pub mod canned_http;
+pub mod plugins;
 
 use signbot_core::embodiment::EmbodimentSpec;
 
