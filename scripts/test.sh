@@ -28,7 +28,10 @@ export SIGNBOT_FINGERSPELLING_LEXICON
 # MuJoCo tests fail instead of skipping when it is missing (SIGNBOT_REQUIRE_MUJOCO).
 . "$root/scripts/mujoco-env.sh"
 export SIGNBOT_REQUIRE_MUJOCO=1
+# Everything the tests cover: MuJoCo, the trainer (candle) and the chat client (HTTP), which the
+# README's first command leaves out (issue 22).
 mujoco_feature=(--features signbot-backend-mujoco/mujoco)
+all_features=(--features signbot-backend-mujoco/mujoco,signbot-cli/train,signbot-cli/http)
 
 echo "==> golden fixtures: regenerating with pinocchio and comparing to the committed ones"
 "$SIGNBOT_PYTHON" scripts/golden/pinocchio_golden.py --check sdk/core/tests/fixtures
@@ -49,13 +52,13 @@ echo "==> cargo fmt --check"
 cargo fmt --all -- --check
 
 echo "==> cargo clippy (-D warnings)"
-cargo clippy --workspace --all-targets "${mujoco_feature[@]}" --quiet -- -D warnings
+cargo clippy --workspace --all-targets "${all_features[@]}" --quiet -- -D warnings
 
 echo "==> cargo doc (-D warnings: every intra-doc link resolves)"
-RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps "${mujoco_feature[@]}" --quiet
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps "${all_features[@]}" --quiet
 
 echo "==> cargo test"
-cargo test --workspace "${mujoco_feature[@]}" --quiet --no-fail-fast
+cargo test --workspace "${all_features[@]}" --quiet --no-fail-fast
 
 echo "==> fuzzing the readers of untrusted files (cargo-fuzz, libFuzzer; 30 s per target, memory capped)"
 scripts/fuzz.sh 30

@@ -1,6 +1,8 @@
 //! The chat-completions responder against hostile or careless servers: an oversized body, a reply
 //! far longer than asked for, a reply full of reasoning blocks. A local server serves canned
 //! replies (no internet).
+// The chat client is in builds with the feature `http` (the test command turns it on).
+#![cfg(feature = "http")]
 
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};

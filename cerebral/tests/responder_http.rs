@@ -1,4 +1,6 @@
 //! The chat-completions responder against a local server that speaks the protocol (no internet).
+// The chat client is in builds with the feature `http` (the test command turns it on).
+#![cfg(feature = "http")]
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};

@@ -37,6 +37,7 @@ mod chat_cmd;
 mod conformance_cmd;
 mod embodiment_cmd;
 mod eval_cmd;
+mod features;
 mod files;
 mod legibility;
 mod metrics_cmd;

@@ -174,6 +174,7 @@ fn chat_into_dev_null_fails_before_any_stage() {
 }
 
 #[test]
+#[cfg(feature = "train")]
 fn train_with_a_fifo_for_lower_body_json_fails_before_training() {
     let s = Scratch::new("train-fifo");
     mkfifo(&s.path("lower_body.json"));

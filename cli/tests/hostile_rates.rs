@@ -8,8 +8,7 @@ mod common;
 use common::signbot;
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
-use std::time::Duration;
+use std::process::Output;
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
@@ -103,6 +102,7 @@ fn run_refuses_a_duration_over_24_hours_or_the_tick_limit() {
 }
 
 /// Serves one OpenAI-compatible completion whose reply is `content`, to one request.
+#[cfg(feature = "http")]
 fn serve_once(content: String) -> (String, std::thread::JoinHandle<()>) {
     let body = serde_json::json!({
         "choices": [{
@@ -112,10 +112,11 @@ fn serve_once(content: String) -> (String, std::thread::JoinHandle<()>) {
         }]
     })
     .to_string();
-    signbot_testing::canned_http::serve(vec![body], Duration::from_secs(30))
+    signbot_testing::canned_http::serve(vec![body], std::time::Duration::from_secs(30))
 }
 
 #[test]
+#[cfg(feature = "http")]
 fn chat_says_when_the_llm_reply_was_cut_to_be_signed() {
     // 60 words of the lexicon (so no rephrasing is asked for unknown words; a rephrasing
     // request for the length finds the server gone and keeps the first reply).
@@ -125,7 +126,7 @@ fn chat_says_when_the_llm_reply_was_cut_to_be_signed() {
     std::fs::create_dir_all(&dir).unwrap();
     // A dictionary folder that does not exist: chat fails right after the reply, before
     // signing 48 words and simulating them.
-    let out = Command::new(env!("CARGO_BIN_EXE_signbot"))
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_signbot"))
         .args([
             "chat",
             "--responder",

@@ -4,6 +4,17 @@ mod common;
 use common::signbot;
 
 #[test]
+#[cfg(not(feature = "train"))]
+fn train_in_a_build_without_the_trainer_names_the_feature() {
+    let t = signbot(&["train", "--embodiment", "h1", "--out", "unused"]);
+    assert!(!t.status.success());
+    let stderr = String::from_utf8_lossy(&t.stderr);
+    assert!(stderr.contains("--features train"), "{stderr}");
+    assert!(!std::path::Path::new("unused").exists());
+}
+
+#[test]
+#[cfg(feature = "train")]
 fn a_short_training_run_gives_a_policy_that_run_and_eval_use() {
     let dir = std::env::temp_dir().join(format!("signbot-train-{}", std::process::id()));
     let train_dir = dir.join("policy");

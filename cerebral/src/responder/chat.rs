@@ -2,13 +2,13 @@
 
 use std::fmt;
 use std::net::{Ipv4Addr, Ipv6Addr};
-use std::sync::Arc;
 use std::time::Duration;
 
 use serde::Deserialize;
 use serde_json::json;
 use signbot::cerebral::{CerebralError, Responder, Speaker, Utterance};
 
+use super::http::HttpClient;
 use super::{check_conversation, words, ResponderError, Vocabulary};
 
 /// Environment variable of the API's base URL ([`DEFAULT_BASE_URL`] when unset).
@@ -285,7 +285,7 @@ fn host_of(url: &str) -> String {
     host.to_ascii_lowercase()
 }
 
-fn is_loopback(url: &str) -> bool {
+pub(super) fn is_loopback(url: &str) -> bool {
     let host = host_of(url);
     host == "localhost"
         || host.ends_with(".localhost")
@@ -380,9 +380,11 @@ impl ReplyCheck {
 /// let mut config = ChatConfig::new("https://api.deepseek.com", "deepseek-chat");
 /// config.api_key = Some("sk-...".into());
 /// let vocabulary = Vocabulary::from_words(["hello", "what", "want", "buy", "milk", "bread"]);
+/// # #[cfg(feature = "http")] {
 /// let responder = ChatCompletionsResponder::new(config, vocabulary)?;
 /// assert!(responder.system_prompt().contains("at most 12 words"));
 /// assert!(responder.system_prompt().contains("bread, buy, hello, milk, want, what"));
+/// # }
 /// # Ok::<(), signbot_cerebral::responder::ResponderError>(())
 /// ```
 ///
@@ -405,7 +407,7 @@ pub struct ChatCompletionsResponder {
     vocabulary: Vocabulary,
     endpoint: String,
     system_prompt: String,
-    agent: ureq::Agent,
+    client: HttpClient,
     last_check: Option<ReplyCheck>,
 }
 
@@ -451,27 +453,10 @@ impl ChatCompletionsResponder {
     pub fn new(config: ChatConfig, vocabulary: Vocabulary) -> Result<Self, ResponderError> {
         config.validate()?;
         let endpoint = config.endpoint()?;
-        // ring's provider has no post-quantum key exchange (hence its deprecation in rustls); the
-        // classical suites it offers are what the chat APIs negotiate, and it builds in a fraction
-        // of aws-lc-rs's time.
-        #[allow(deprecated)]
-        let provider = Arc::new(rustls::crypto::ring::default_provider());
-        let mut builder = ureq::Agent::config_builder()
-            .timeout_global(Some(config.timeout))
-            .http_status_as_error(false)
-            .user_agent(concat!("signbot-cerebral/", env!("CARGO_PKG_VERSION")))
-            .tls_config(
-                ureq::tls::TlsConfig::builder()
-                    .unversioned_rustls_crypto_provider(provider)
-                    .build(),
-            );
-        if is_loopback(&endpoint) {
-            // A local server is never reached through the environment's HTTP proxy.
-            builder = builder.proxy(None);
-        }
+        let client = HttpClient::new(&endpoint, config.timeout)?;
         let system_prompt = system_prompt(&config, &vocabulary);
         Ok(Self {
-            agent: builder.build().into(),
+            client,
             config,
             vocabulary,
             endpoint,
@@ -646,35 +631,19 @@ impl ChatCompletionsResponder {
             "stream": false,
         })
         .to_string();
-        let mut request = self
-            .agent
-            .post(&self.endpoint)
-            .header("Content-Type", "application/json")
-            .header("Accept", "application/json");
-        if let Some(key) = &self.config.api_key {
-            request = request.header("Authorization", format!("Bearer {key}"));
-        }
-        let mut response = request.send(&body).map_err(|e| self.http_error(e))?;
-        let status = response.status();
-        let bytes = response
-            .body_mut()
-            .with_config()
-            // A chat completion of one sentence is a few kilobytes; the JSON nesting depth is
-            // bounded by serde_json (128 levels) when it is parsed below.
-            .limit(signbot::limits::MAX_REPLY_BYTES)
-            .read_to_vec()
-            .map_err(|e| self.http_error(e))?;
-        let text = String::from_utf8_lossy(&bytes);
-        if !status.is_success() {
+        let answer = self
+            .client
+            .post_json(&body, self.config.api_key.as_deref())?;
+        if !answer.is_success() {
             return Err(ResponderError::Status {
                 url: self.endpoint.clone(),
-                status: status.as_u16(),
-                message: server_message(&text)
-                    .or_else(|| status.canonical_reason().map(str::to_string))
+                status: answer.status,
+                message: server_message(&answer.body)
+                    .or_else(|| answer.reason.map(str::to_string))
                     .unwrap_or_else(|| "(no message)".into()),
             });
         }
-        self.parse_completion(&text)
+        self.parse_completion(&answer.body)
     }
 
     fn parse_completion(&self, text: &str) -> Result<String, ResponderError> {
@@ -702,48 +671,6 @@ impl ChatCompletionsResponder {
             )));
         }
         Ok(reply)
-    }
-
-    fn http_error(&self, e: ureq::Error) -> ResponderError {
-        let url = self.endpoint.clone();
-        let timeout = self.config.timeout;
-        match e {
-            ureq::Error::Timeout(_) => ResponderError::Timeout { url, timeout },
-            ureq::Error::Io(io)
-                if matches!(
-                    io.kind(),
-                    std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock
-                ) =>
-            {
-                ResponderError::Timeout { url, timeout }
-            }
-            ureq::Error::Io(io) => ResponderError::Network {
-                url,
-                detail: io.to_string(),
-            },
-            ureq::Error::HostNotFound => ResponderError::Network {
-                url,
-                detail: "host not found".into(),
-            },
-            ureq::Error::BadUri(detail) => ResponderError::InvalidConfig {
-                field: "base_url".into(),
-                detail,
-            },
-            e @ (ureq::Error::Protocol(_) | ureq::Error::LargeResponseHeader(..)) => {
-                ResponderError::MalformedResponse {
-                    url,
-                    detail: format!("not an HTTP/1.1 response: {e}"),
-                }
-            }
-            ureq::Error::BodyExceedsLimit(limit) => ResponderError::MalformedResponse {
-                url,
-                detail: format!("the body is larger than {limit} bytes"),
-            },
-            other => ResponderError::Network {
-                url,
-                detail: other.to_string(),
-            },
-        }
     }
 }
 
@@ -976,6 +903,19 @@ mod tests {
                 }
                 other => panic!("{other:?}"),
             }
+        }
+    }
+
+    #[test]
+    #[cfg(not(feature = "http"))]
+    fn without_the_http_feature_the_client_names_the_feature() {
+        let mut config = ChatConfig::new("http://127.0.0.1:1/v1", "m");
+        config.api_key = Some("k".into());
+        match ChatCompletionsResponder::new(config, Vocabulary::unrestricted()) {
+            Err(e @ ResponderError::NotBuilt { .. }) => {
+                assert!(e.to_string().contains("--features http"), "{e}");
+            }
+            other => panic!("{other:?}"),
         }
     }
 

@@ -17,6 +17,7 @@
 //! `SIGNBOT_RESPONDER` ([`ENV_RESPONDER`]).
 
 mod chat;
+mod http;
 mod scripted;
 mod vocabulary;
 
@@ -140,6 +141,14 @@ pub enum ResponderError {
         /// What is wrong.
         detail: String,
     },
+    /// This build left out what the responder needs (a cargo feature of `signbot-cerebral`).
+    #[error("{component} is not in this build: rebuild with the cargo feature `{feature}` (e.g. `cargo build --release -p signbot-cli --features {feature}`)")]
+    NotBuilt {
+        /// What is missing.
+        component: &'static str,
+        /// The feature that brings it.
+        feature: &'static str,
+    },
     /// The conversation cannot be answered (empty, or its last turn is not the user's).
     #[error("cannot respond to this conversation: {detail}")]
     InvalidConversation {
@@ -157,7 +166,8 @@ pub const ENV_RESPONDER: &str = "SIGNBOT_RESPONDER";
 /// `chat` is the [`ChatCompletionsResponder`] configured by [`ChatConfig::from_env`] (an error if
 /// it has no API key for a remote server), `cashier` the built-in [`ScriptedResponder::cashier`],
 /// a path a [`ScriptedResponder`] from that rule file. Unset (or empty): `chat` when it can run
-/// (a key for its server, or a loopback server), else `cashier`, so the stack works offline.
+/// (a key for its server, or a loopback server, in a build with the feature `http`), else
+/// `cashier`, so the stack works offline.
 ///
 /// # Example
 ///
@@ -194,9 +204,11 @@ where
         "" => {
             let config = ChatConfig::from_lookup(&lookup)?;
             match config.validate() {
+                // "When it can run": not without a key, nor in a build without the HTTP stack.
                 Err(ResponderError::MissingApiKey { .. }) => {
                     Ok(Box::new(ScriptedResponder::cashier()))
                 }
+                _ if !cfg!(feature = "http") => Ok(Box::new(ScriptedResponder::cashier())),
                 _ => Ok(Box::new(ChatCompletionsResponder::new(config, vocabulary)?)),
             }
         }
@@ -308,13 +320,15 @@ mod tests {
             r.unwrap().split([' ', '{']).next().unwrap().to_string()
         };
         assert_eq!(kind(pick(&[])), "ScriptedResponder");
-        assert_eq!(
-            kind(pick(&[("DEEPSEEK_API_KEY", "sk-x")])),
+        let can_chat = if cfg!(feature = "http") {
             "ChatCompletionsResponder"
-        );
+        } else {
+            "ScriptedResponder"
+        };
+        assert_eq!(kind(pick(&[("DEEPSEEK_API_KEY", "sk-x")])), can_chat);
         assert_eq!(
             kind(pick(&[(ENV_BASE_URL, "http://localhost:11434/v1")])),
-            "ChatCompletionsResponder"
+            can_chat
         );
         assert_eq!(
             kind(pick(&[(ENV_RESPONDER, " Cashier "), (ENV_API_KEY, "sk-x")])),

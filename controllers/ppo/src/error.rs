@@ -82,6 +82,7 @@ pub enum PpoError {
         detail: String,
     },
     /// The tensor backend (candle) failed.
+    #[cfg(feature = "train")]
     #[error("tensor backend: {0}")]
     Tensor(#[from] candle_core::Error),
 }

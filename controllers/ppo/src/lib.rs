@@ -18,7 +18,11 @@
 //!   adaptation. SignBot's actor reads none of their outputs (SignBot's `actor_critic_mimic.py`:
 //!   the estimated slot is always 0 and the latents are ignored), so they cannot change the
 //!   trained policy.
-//! * [`Trainer`]: `new`, `train(iterations, callback)` with [`IterationStats`] per iteration,
+//! * Cargo feature `train` (off by default): the trainer and everything it needs (candle, the
+//!   curve's plot). Without it the crate is the runtime half — [`PpoPolicy`], the lower-body
+//!   files, the simulated environment — which is what running a shipped policy needs (issue 22:
+//!   a first build without candle's 40 crates).
+//! * [`Trainer`] (feature `train`): `new`, `train(iterations, callback)` with [`IterationStats`] per iteration,
 //!   checkpoints (`save`/`resume`: safetensors with every parameter and Adam's moments + JSON),
 //!   `training.csv` and `reward.png`, all written atomically. Nothing is printed.
 //! * [`PpoPolicy`]: the exported mean network in one self-describing safetensors file, run with
@@ -43,18 +47,26 @@
 #![warn(missing_docs)]
 
 mod config;
+#[cfg(feature = "train")]
 mod curve;
 mod error;
+#[cfg(feature = "train")]
 mod gae;
 mod io;
 pub mod lower_body;
+#[cfg(feature = "train")]
 mod network;
+#[cfg(feature = "train")]
 mod normalizer;
 pub mod policy;
+#[cfg(feature = "train")]
 mod ppo;
+#[cfg(feature = "train")]
 mod rng;
 pub mod sim_env;
+#[cfg(feature = "train")]
 mod trainer;
+mod vec_env;
 
 pub use config::{
     ActorInput, LrSchedule, NetworkConfig, PpoConfig, RewardNormalization, StdParam, TrainerConfig,
@@ -62,4 +74,6 @@ pub use config::{
 pub use error::PpoError;
 pub use lower_body::{load_lower_body, LowerBodyFile, LOWER_BODY_FILE};
 pub use policy::{Activation, Layer, PolicySpec, PolicyWeights, PpoPolicy};
-pub use trainer::{IterationStats, Trainer, VecEnv};
+#[cfg(feature = "train")]
+pub use trainer::{IterationStats, Trainer};
+pub use vec_env::VecEnv;

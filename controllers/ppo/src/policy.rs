@@ -272,7 +272,7 @@ impl PpoPolicy {
         write_safetensors(path, &tensors, meta)
     }
 
-    /// Loads a policy file written by [`PpoPolicy::save`] (or [`crate::Trainer::export_policy`]).
+    /// Loads a policy file written by [`PpoPolicy::save`] (or the trainer's `Trainer::export_policy`, feature `train`).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, PpoError> {
         let path = path.as_ref();
         let (mut tensors, meta) = read_safetensors(path)?;

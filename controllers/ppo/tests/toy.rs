@@ -1,5 +1,7 @@
 //! The trainer end to end on a toy task: a 2-D point mass that must be brought to a random target
 //! and held there, observed SignBot-style as `[history frames | proprio | demo (target) | zeros]`.
+// The trainer is in builds with the feature `train` (the test command turns it on).
+#![cfg(feature = "train")]
 
 use std::ops::ControlFlow;
 use std::path::Path;
