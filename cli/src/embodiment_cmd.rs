@@ -4,7 +4,8 @@ use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
 use signbot::embodiment::{manifest_skeleton, EmbodimentSpec, EmbodimentSummary};
-use signbot::model::{BaseJoint, RobotModel};
+use signbot::model::{BaseJoint, LoadOptions, RobotModel};
+use signbot::sim::WorldSpec;
 
 use crate::builtin;
 
@@ -179,9 +180,33 @@ pub(crate) fn load(plugins: &[PathBuf], target: &str) -> Result<EmbodimentSpec, 
 
 fn check(plugins: &[PathBuf], args: &CheckArgs) -> Result<(), String> {
     let spec = load(plugins, &args.embodiment)?;
+    crate::model_info::warn_repairs(spec.repairs());
+    // What the backends will build: a body no engine can simulate fails the check here, with
+    // every such link listed, rather than at the first `run`.
+    let resolved = WorldSpec::for_embodiment(&spec)
+        .resolve()
+        .map_err(|e| match e {
+            signbot::sim::SimError::NonPhysical { .. } => format!(
+                "{}: {e}\n(set the options in the manifest, e.g. `[simulation] mass_policy = \
+                 {{ bound_mass = 0.01, bound_inertia = 1e-6, balance_inertia = true }}`; every \
+                 change is then a warning)",
+                spec.name()
+            ),
+            e => format!("{}: {e}", spec.name()),
+        })?;
+    for change in &resolved.mass_changes {
+        eprintln!("warning: mass policy: {change}");
+    }
     let s = spec.summary();
     if args.json {
-        stdoutln!("{}", pretty(&summary_json(&spec, &s)));
+        let mut json = summary_json(&spec, &s);
+        json["repairs"] = spec.repairs().iter().map(ToString::to_string).collect();
+        json["mass_changes"] = resolved
+            .mass_changes
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        stdoutln!("{}", pretty(&json));
     } else {
         stdout!("{}", summary_table(&spec, &s));
     }
@@ -311,7 +336,9 @@ fn new(args: &NewArgs) -> Result<(), String> {
         check_name(name).map_err(|why| format!("--name '{}' {why}", name.escape_default()))?;
     }
     crate::files::check_output_dir("--out", out_dir, &[], &[urdf])?;
-    let model = RobotModel::from_urdf_file(urdf, base).map_err(|e| e.to_string())?;
+    let (model, repairs) = RobotModel::from_urdf_file_with(urdf, base, LoadOptions::lenient())
+        .map_err(|e| e.to_string())?;
+    crate::model_info::warn_repairs(&repairs);
     let name = match &args.name {
         Some(name) => name.clone(),
         None => name_from_urdf(model.name())?,

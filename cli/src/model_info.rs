@@ -36,6 +36,30 @@ pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
     };
     let (model, repairs) =
         RobotModel::from_urdf_file_with(&args.urdf, base, options).map_err(|e| e.to_string())?;
+    warn_repairs(&repairs);
+    let q = model.neutral_configuration();
+    let mut data = model.data();
+    let com = center_of_mass(&model, &mut data, q.as_slice()).map_err(|e| e.to_string())?;
+    let gravity = gravity_torques(&model, &mut data, q.as_slice())
+        .map_err(|e| e.to_string())?
+        .clone();
+    let report = Report {
+        model: &model,
+        com: [com.x, com.y, com.z],
+        gravity: gravity.as_slice(),
+        repairs: &repairs,
+    };
+    let text = if args.json {
+        report.json()
+    } else {
+        report.table()
+    };
+    stdoutln!("{text}");
+    Ok(())
+}
+
+/// Prints what lenient loading repaired, on stderr.
+pub(crate) fn warn_repairs(repairs: &[Repair]) {
     // Massless fixed links are how URDFs name frames (cameras, contacts, sensors): one note for
     // all of them; every other repair changes the robot and gets its own warning.
     let merged: Vec<&str> = repairs
@@ -58,25 +82,6 @@ pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
     {
         eprintln!("warning: {repair}");
     }
-    let q = model.neutral_configuration();
-    let mut data = model.data();
-    let com = center_of_mass(&model, &mut data, q.as_slice()).map_err(|e| e.to_string())?;
-    let gravity = gravity_torques(&model, &mut data, q.as_slice())
-        .map_err(|e| e.to_string())?
-        .clone();
-    let report = Report {
-        model: &model,
-        com: [com.x, com.y, com.z],
-        gravity: gravity.as_slice(),
-        repairs: &repairs,
-    };
-    let text = if args.json {
-        report.json()
-    } else {
-        report.table()
-    };
-    stdoutln!("{text}");
-    Ok(())
 }
 
 struct Report<'a> {

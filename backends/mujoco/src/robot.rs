@@ -68,6 +68,7 @@ impl Robot {
             model,
             contact_links,
             contact_slot,
+            ..
         } = spec.resolve()?;
         let dof = model.dof();
         let mut dof_body = vec![usize::MAX; dof];

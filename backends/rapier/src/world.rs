@@ -232,6 +232,7 @@ impl RapierWorld {
             model,
             contact_links,
             contact_slot,
+            ..
         } = spec.resolve()?;
         let dof = model.dof();
         let env = Env {

@@ -48,6 +48,7 @@ fn spec(panic_in: &str) -> WorldSpec {
         initial_q: vec![0.0],
         initial_v: vec![0.0],
         seed: 0,
+        mass_policy: Default::default(),
         options,
     }
 }

@@ -24,6 +24,17 @@ pub(crate) struct Manifest {
     pub(crate) retarget: RetargetSection,
     #[serde(default)]
     pub(crate) policy: PolicySection,
+    #[serde(default)]
+    pub(crate) simulation: SimulationSection,
+}
+
+/// `[simulation]`: what the physics backends need beyond the URDF.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SimulationSection {
+    /// Moving bodies a physics engine cannot simulate: refused (default) or fixed as named.
+    #[serde(default)]
+    pub(crate) mass_policy: crate::sim::MassPolicy,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -329,6 +329,8 @@ pub struct EmbodimentSpec {
     body_retarget: Option<BodyRetargetMap>,
     hand_retarget: Vec<HandRetargetConfig>,
     policy: manifest::PolicySection,
+    repairs: Vec<crate::model::Repair>,
+    mass_policy: crate::sim::MassPolicy,
 }
 
 impl EmbodimentSpec {
@@ -390,6 +392,18 @@ impl EmbodimentSpec {
     /// The URDF text the model was built from (backends build their worlds from it).
     pub fn urdf(&self) -> &str {
         &self.urdf
+    }
+
+    /// What lenient loading repaired in the URDF (merged frames, assumed limits, …): the
+    /// warnings of `signbot embodiment check`.
+    pub fn repairs(&self) -> &[crate::model::Repair] {
+        &self.repairs
+    }
+
+    /// The manifest's `[simulation] mass_policy`: what the backends do with moving bodies they
+    /// cannot simulate.
+    pub fn mass_policy(&self) -> crate::sim::MassPolicy {
+        self.mass_policy
     }
 
     /// The robot model.

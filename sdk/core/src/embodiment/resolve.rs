@@ -11,7 +11,7 @@ use super::{
     BodyRetargetEntry, BodyRetargetMap, ControlRates, EmbodimentSpec, HandRetargetConfig,
     JointGroup, Keypoint, LowerBodyKind, ManifestError, ManifestProblem, PdGains,
 };
-use crate::model::{BaseJoint, JointKind, RobotModel};
+use crate::model::{BaseJoint, JointKind, LoadOptions, RobotModel};
 use crate::motion::smplx;
 
 /// Number of hand keypoints in the MediaPipe / OpenPose order.
@@ -31,11 +31,13 @@ pub(super) fn resolve(
         BaseKind::Floating => BaseJoint::Floating,
         BaseKind::Fixed => BaseJoint::Fixed,
     };
-    let model = RobotModel::from_urdf_str(&xml, base).map_err(|source| ManifestError::Urdf {
-        manifest: path.to_owned(),
-        urdf: urdf_path.clone(),
-        source,
-    })?;
+    // Lenient, as every URDF loads (issue 20); `repairs` says what was assumed.
+    let (model, repairs) = RobotModel::from_urdf_str_with(&xml, base, LoadOptions::lenient())
+        .map_err(|source| ManifestError::Urdf {
+            manifest: path.to_owned(),
+            urdf: urdf_path.clone(),
+            source,
+        })?;
     let mut r = Resolver {
         model: &model,
         problems: Vec::new(),
@@ -65,6 +67,8 @@ pub(super) fn resolve(
         body_retarget: parts.body_retarget,
         hand_retarget: parts.hand_retarget,
         policy: manifest.policy,
+        repairs,
+        mass_policy: manifest.simulation.mass_policy,
         model,
     })
 }

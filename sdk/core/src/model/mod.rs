@@ -380,6 +380,15 @@ impl RobotModel {
         &self.bodies
     }
 
+    /// Replaces a body's combined inertia (in the body frame): what a simulation's
+    /// [`MassPolicy`](crate::sim::MassPolicy) fixes. The links keep their URDF inertials.
+    ///
+    /// # Panics
+    /// If `body` is out of range.
+    pub fn set_body_inertia(&mut self, body: usize, inertia: Inertia) {
+        self.bodies[body].inertia = inertia;
+    }
+
     /// The joint index of each DoF, in DoF order.
     pub fn dof_joints(&self) -> &[usize] {
         &self.dof_joints

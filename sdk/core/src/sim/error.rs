@@ -10,6 +10,14 @@ pub enum SimError {
         /// What is wrong.
         detail: String,
     },
+    /// Moving bodies whose mass properties no physics engine can simulate (no mass, a
+    /// singular inertia, one breaking the triangle inequality), each with its reason; the
+    /// spec's [`MassPolicy`](super::MassPolicy) names the options that fix them.
+    #[error("invalid world spec: {} moving bod{} cannot be simulated: {}", bodies.len(), if bodies.len() == 1 { "y" } else { "ies" }, bodies.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "))]
+    NonPhysical {
+        /// The bodies, by link.
+        bodies: Vec<super::NonPhysicalBody>,
+    },
     /// A command or reset state of the wrong size or with non-finite values. The world is
     /// unchanged.
     #[error("invalid {what}: {detail}")]

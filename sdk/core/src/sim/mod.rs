@@ -39,6 +39,7 @@
 
 mod actuation;
 mod error;
+mod mass_policy;
 mod perturbation;
 pub mod reference;
 mod spec;
@@ -54,6 +55,7 @@ use crate::spatial::Se3;
 pub use actuation::{Actuator, Command, CommandBuffer};
 pub use error::check_input;
 pub use error::SimError;
+pub use mass_policy::{MassChange, MassPolicy, NonPhysicalBody};
 pub use perturbation::DynamicsParams;
 pub use spec::{Ground, ResolvedSpec, WorldSpec};
 pub use state::{Imu, RobotState};

@@ -13,7 +13,7 @@ use super::{
 };
 use crate::dynamics::aba;
 use crate::kinematics::{forward_kinematics, link_pose};
-use crate::model::{BaseJoint, ModelData, RobotModel};
+use crate::model::{ModelData, RobotModel};
 
 /// The reference backend (name `reference`).
 #[derive(Debug, Clone, Copy, Default)]
@@ -67,13 +67,8 @@ impl ReferenceWorld {
             });
         }
         spec.check_environment()?;
-        let base = if spec.floating_base {
-            BaseJoint::Floating
-        } else {
-            BaseJoint::Fixed
-        };
-        let mut model = RobotModel::from_urdf_str(&spec.urdf, base)
-            .map_err(|e| invalid(format!("URDF: {e}")))?;
+        // Lenient loading and the mass policy, as every backend (the actuators checked too).
+        let mut model = spec.resolve()?.model;
         if spec.gravity.iter().any(|g| !g.is_finite()) {
             return Err(invalid("gravity is not finite"));
         }

@@ -4,8 +4,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::actuation::Actuator;
+use super::{MassChange, MassPolicy};
 use crate::embodiment::EmbodimentSpec;
-use crate::model::{BaseJoint, RobotModel};
+use crate::model::{BaseJoint, LoadOptions, Repair, RobotModel};
 
 /// A flat ground plane at z = 0.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -34,6 +35,10 @@ pub struct ResolvedSpec {
     pub contact_links: Vec<usize>,
     /// For each link, its slot in `contact_links` (if it is one).
     pub contact_slot: Vec<Option<usize>>,
+    /// What lenient loading repaired in the URDF (merged frames, assumed limits, …).
+    pub repairs: Vec<Repair>,
+    /// What the spec's [`MassPolicy`] changed.
+    pub mass_changes: Vec<MassChange>,
 }
 
 /// A world to build: one robot, optionally a ground plane.
@@ -61,6 +66,10 @@ pub struct WorldSpec {
     pub initial_v: Vec<f64>,
     /// Seed of everything random inside the backend.
     pub seed: u64,
+    /// What to do with moving bodies a physics engine cannot simulate (refuse them, by
+    /// default, or fix them as named: [`MassPolicy`]).
+    #[serde(default)]
+    pub mass_policy: MassPolicy,
     /// Backend-specific settings (e.g. solver iterations), by key: bare, or prefixed with the
     /// backend's name to address one backend only ([`super::backend_options`]).
     #[serde(default)]
@@ -97,6 +106,7 @@ impl WorldSpec {
             initial_q: spec.default_configuration(),
             initial_v: vec![0.0; model.nv()],
             seed: 0,
+            mass_policy: spec.mass_policy(),
             options: Default::default(),
         }
     }
@@ -109,7 +119,7 @@ impl WorldSpec {
         } else {
             BaseJoint::Fixed
         };
-        let model = RobotModel::from_urdf_str(urdf, base)?;
+        let (model, _) = RobotModel::from_urdf_str_with(urdf, base, LoadOptions::lenient())?;
         let actuators = model
             .dof_joints()
             .iter()
@@ -131,6 +141,7 @@ impl WorldSpec {
             initial_q: model.neutral_configuration().as_slice().to_vec(),
             initial_v: vec![0.0; model.nv()],
             seed: 0,
+            mass_policy: MassPolicy::default(),
             options: Default::default(),
         })
     }
@@ -145,8 +156,12 @@ impl WorldSpec {
         } else {
             BaseJoint::Fixed
         };
-        let model = RobotModel::from_urdf_str(&self.urdf, base)
-            .map_err(|e| invalid(format!("URDF: {e}")))?;
+        // Lenient, as every URDF loads (issue 20): what matters to a physics engine is checked
+        // (and fixed if asked) by the mass policy below.
+        let (mut model, repairs) =
+            RobotModel::from_urdf_str_with(&self.urdf, base, LoadOptions::lenient())
+                .map_err(|e| invalid(format!("URDF: {e}")))?;
+        let mass_changes = self.mass_policy.apply(&mut model)?;
         let dof = model.dof();
         if self.actuators.len() != dof {
             return Err(invalid(format!(
@@ -184,6 +199,8 @@ impl WorldSpec {
             model,
             contact_links,
             contact_slot,
+            repairs,
+            mass_changes,
         })
     }
 
