@@ -11,6 +11,7 @@
 //! | [`spatial`], [`model`], [`kinematics`], [`dynamics`] | `signbot-core` | the robot model and rigid-body algorithms |
 //! | [`embodiment`], [`sim`], [`cerebral`] | `signbot-core` | manifests, the backend traits, the cerebral traits |
 //! | [`motion`] | `signbot-core` + `signbot-motion-io` | motion types and every file reader and writer ([`motion::io`]) |
+//! | [`mesh`] | `signbot-mesh-io` | URDF mesh paths (`package://`) and STL/OBJ files |
 //! | [`retarget`] | `signbot-retarget` | human motion → robot reference |
 //! | [`control`] | `signbot-control` + `signbot-rl` | tracker, lower bodies, policy, observation; the RL episode, rewards, randomization |
 //! | [`metrics`] | `signbot-metrics` | the paper's tracking, text and motion metrics |
@@ -24,6 +25,7 @@
 pub use signbot_core::{
     cerebral, dynamics, embodiment, fs, kinematics, limits, model, rotation, side, sim, spatial,
 };
+pub use signbot_mesh_io as mesh;
 pub use signbot_metrics as metrics;
 pub use signbot_plugin as plugin;
 pub use signbot_plugin::{export_backend, export_cerebral, export_embodiments};
