@@ -199,8 +199,11 @@ fn round_off_negative_principal_moment_is_clamped_to_zero() {
 }
 
 #[test]
-fn clearly_negative_principal_moment_is_refused_even_when_lenient() {
-    // −1e-9 is no rounding error of a 0.05 kg·m² trace (the limit is 1e-12 · trace).
+fn clearly_negative_principal_moment_loads_as_is_with_a_warning() {
+    // −1e-9 is no rounding error of a 0.05 kg·m² trace (the limit is 1e-12 · trace): pinocchio
+    // loads it as is (example-robot-data's romeo_laas_small and tiago do have such tensors),
+    // lenient loading too and says so; strict loading refuses it; a simulation refuses it
+    // unless its mass policy bounds the inertia (sim::MassPolicy).
     let xml = robot(&[
         massless("base"),
         link_with_inertia(
@@ -210,12 +213,18 @@ fn clearly_negative_principal_moment_is_refused_even_when_lenient() {
         ),
         revolute("shoulder", "base", "arm"),
     ]);
-    let err =
-        RobotModel::from_urdf_str_with(&xml, BaseJoint::Fixed, LoadOptions::default()).unwrap_err();
+    let (model, repairs) = lenient(&xml, BaseJoint::Fixed);
     assert!(
-        matches!(&err, ModelError::InertiaNotPositiveDefinite { link, .. } if link == "arm"),
-        "{err:?}"
+        repairs.iter().any(
+            |r| matches!(r, Repair::IndefiniteInertia { link, principal } if link == "arm" && principal[0] < 0.0)
+        ),
+        "{repairs:?}"
     );
+    assert_eq!(model.links()[1].inertial.inertia[(2, 2)], -1e-9);
+    assert!(matches!(
+        strict_err(&xml, BaseJoint::Fixed),
+        ModelError::InertiaNotPositiveDefinite { link, .. } if link == "arm"
+    ));
 }
 
 #[test]
@@ -359,9 +368,10 @@ fn massless_floating_base_is_refused_even_when_lenient() {
 }
 
 #[test]
-fn massless_moving_leaf_is_refused_even_when_lenient() {
-    // Nothing of mass beyond the joint: its row of the mass matrix is zero, forward dynamics
-    // would divide by zero.
+fn massless_moving_leaf_loads_for_kinematics_with_a_warning() {
+    // Nothing of mass beyond the joint (a gripper finger without <inertial>, as in
+    // example-robot-data's bravo7 and romeo): pinocchio loads it, and so does lenient loading,
+    // saying that dynamics and simulation need mass; strict loading refuses it.
     let xml = robot(&[
         link("base"),
         massless("tip"),
@@ -369,12 +379,59 @@ fn massless_moving_leaf_is_refused_even_when_lenient() {
         revolute("tip_joint", "base", "tip"),
         fixed("tip_frame_joint", "tip", "tip_frame"),
     ]);
-    let err = RobotModel::from_urdf_str_with(&xml, BaseJoint::Floating, LoadOptions::default())
-        .unwrap_err();
+    let (model, repairs) = lenient(&xml, BaseJoint::Floating);
+    assert_eq!(model.dof(), 1);
     assert!(
-        matches!(&err, ModelError::NonPositiveMass { link, .. } if link == "tip"),
-        "{err:?}"
+        repairs
+            .iter()
+            .any(|r| matches!(r, Repair::MasslessLeaf { link } if link == "tip")),
+        "{repairs:?}"
     );
+    assert!(matches!(
+        strict_err(&xml, BaseJoint::Floating),
+        ModelError::NonPositiveMass { link, .. } if link == "tip"
+    ));
+}
+
+#[test]
+fn mimic_tags_that_couple_nothing_are_ignored_when_lenient() {
+    // As in example-robot-data: talos's gripper has a <mimic> on a fixed joint, alex's hands
+    // a mimic of a joint the file does not have. pinocchio ignores every mimic; lenient loading
+    // ignores these and keeps the joint independent; strict loading refuses them.
+    let with_mimic = |kind: &str, target: &str| {
+        robot(&[
+            link("base"),
+            link("a"),
+            link("b"),
+            revolute("driver", "base", "a"),
+            format!(
+                r#"<joint name="follower" type="{kind}"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="{target}"/></joint>"#
+            ),
+        ])
+    };
+    let (model, repairs) = lenient(&with_mimic("revolute", "nowhere"), BaseJoint::Fixed);
+    assert_eq!(model.dof(), 2, "the follower is independent");
+    assert!(!model.has_mimic());
+    assert!(repairs.iter().any(|r| matches!(
+        r,
+        Repair::IgnoredMimic { joint, target, .. } if joint == "follower" && target == "nowhere"
+    )));
+    assert!(matches!(
+        strict_err(&with_mimic("revolute", "nowhere"), BaseJoint::Fixed),
+        ModelError::MimicUnknownJoint { .. }
+    ));
+    let (model, repairs) = lenient(&with_mimic("fixed", "driver"), BaseJoint::Fixed);
+    assert_eq!(model.dof(), 1);
+    assert!(repairs
+        .iter()
+        .any(|r| matches!(r, Repair::IgnoredMimic { joint, .. } if joint == "follower")));
+    // A mimic that couples two moving joints is kept.
+    let (model, repairs) = lenient(&with_mimic("revolute", "driver"), BaseJoint::Fixed);
+    assert_eq!(model.dof(), 1);
+    assert!(model.has_mimic());
+    assert!(!repairs
+        .iter()
+        .any(|r| matches!(r, Repair::IgnoredMimic { .. })));
 }
 
 // Item 5 --------------------------------------------------------------------------------------

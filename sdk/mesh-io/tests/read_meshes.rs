@@ -151,3 +151,50 @@ fn other_formats_and_files_that_are_not_files_are_refused_by_name() {
         Err(MeshError::Input(_))
     ));
 }
+
+/// Real meshes of robot descriptions (tests/fixtures/example-robot-data/README.md).
+fn real(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/example-robot-data")
+        .join(name)
+}
+
+#[test]
+fn real_binary_stl_has_the_triangles_its_header_counts() {
+    for name in ["panda_finger.stl", "falcon_floater.stl"] {
+        let bytes = std::fs::read(real(name)).unwrap();
+        let count = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
+        let mesh = read_mesh(&real(name)).unwrap();
+        assert_eq!(mesh.triangles.len(), count, "{name}");
+        assert!(
+            mesh.vertices.len() <= 3 * count && mesh.vertices.len() >= 4,
+            "{name}"
+        );
+    }
+    // Panda's collision finger is about 2 cm wide and 5 cm long.
+    let (lo, hi) = read_mesh(&real("panda_finger.stl"))
+        .unwrap()
+        .bounds()
+        .unwrap();
+    let extent: Vec<f32> = (0..3).map(|i| hi[i] - lo[i]).collect();
+    assert!(extent.iter().all(|&e| e > 0.005 && e < 0.1), "{extent:?}");
+}
+
+#[test]
+fn real_ascii_stl_is_the_unit_cube_it_draws() {
+    let mesh = read_mesh(&real("simple_humanoid_box.stl")).unwrap();
+    assert_eq!(mesh.triangles.len(), 12);
+    assert_eq!(mesh.vertices.len(), 8);
+    assert_eq!(mesh.bounds(), Some(([-0.5; 3], [0.5; 3])));
+}
+
+#[test]
+fn real_obj_reads_every_face() {
+    let text = std::fs::read_to_string(real("laikago_thigh_mirror.obj")).unwrap();
+    let vertices = text.lines().filter(|l| l.starts_with("v ")).count();
+    // Every face of this file is a triangle.
+    let faces = text.lines().filter(|l| l.starts_with("f ")).count();
+    let mesh = read_mesh(&real("laikago_thigh_mirror.obj")).unwrap();
+    assert_eq!(mesh.vertices.len(), vertices);
+    assert_eq!(mesh.triangles.len(), faces);
+}

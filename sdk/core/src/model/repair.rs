@@ -85,6 +85,33 @@ pub enum Repair {
         /// The body's link.
         link: String,
     },
+    /// A moving link without mass and nothing of mass beyond it (a finger tip, a gripper
+    /// finger without `<inertial>`): its joint moves no inertia. Kinematics work; forward
+    /// dynamics and simulation need mass (a world's `mass_policy`).
+    MasslessLeaf {
+        /// The body's link.
+        link: String,
+    },
+    /// An inertia tensor with a principal moment clearly below zero (no rigid body has it;
+    /// pinocchio loads it as is, and so does lenient loading). A simulation refuses it unless
+    /// its `mass_policy` bounds the inertia.
+    IndefiniteInertia {
+        /// The link.
+        link: String,
+        /// The principal moments as given, ascending \[kg·m²\].
+        principal: [f64; 3],
+    },
+    /// A `<mimic>` that cannot couple anything was ignored, the joint left independent (as
+    /// pinocchio does with every mimic): on a fixed joint, or naming a joint that is missing or
+    /// does not move.
+    IgnoredMimic {
+        /// The joint with the tag.
+        joint: String,
+        /// The joint it names.
+        target: String,
+        /// Why it cannot couple.
+        reason: &'static str,
+    },
     /// An empty `<texture/>` (no `filename`) was dropped from a material before parsing.
     DroppedEmptyTexture {
         /// Where it was: `line L, column C`.
@@ -122,6 +149,25 @@ impl fmt::Display for Repair {
             Self::MasslessBody { link } => write!(
                 f,
                 "link '{link}' moves but has no mass: a body of zero inertia"
+            ),
+            Self::MasslessLeaf { link } => write!(
+                f,
+                "link '{link}' moves but neither it nor anything beyond it has mass: fine for \
+                 kinematics; dynamics and simulation need mass (mass_policy)"
+            ),
+            Self::IndefiniteInertia { link, principal } => write!(
+                f,
+                "link '{link}': inertia tensor has a negative principal moment ({principal:?}); \
+                 loaded as is, simulation needs mass_policy.bound_inertia"
+            ),
+            Self::IgnoredMimic {
+                joint,
+                target,
+                reason,
+            } => write!(
+                f,
+                "joint '{joint}': ignored its <mimic joint=\"{target}\"> ({reason}); the joint \
+                 is independent"
             ),
             Self::DroppedEmptyTexture { location } => {
                 write!(f, "dropped an empty <texture/> (no filename) at {location}")

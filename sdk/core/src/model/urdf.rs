@@ -284,7 +284,13 @@ fn inertial(link: &urdf_rs::Link, repairs: &mut Repairs) -> Result<Inertial, Mod
         // body it is fixed to: a negative principal moment would make that body unphysical.
         let principal = principal_moments(&inertia);
         if principal[0] < -MASSLESS_INERTIA_TOLERANCE * principal[2].abs() {
-            return Err(ModelError::InertiaNotPositiveDefinite {
+            if repairs.strict {
+                return Err(ModelError::InertiaNotPositiveDefinite {
+                    link: link.name.clone(),
+                    principal,
+                });
+            }
+            repairs.list.push(Repair::IndefiniteInertia {
                 link: link.name.clone(),
                 principal,
             });
@@ -337,13 +343,15 @@ fn repair_inertia(
     let tolerance = (ROUND_OFF_RELATIVE * inertia.trace().abs()).max(ROUND_OFF_ABSOLUTE);
     let mut out = *inertia;
     let mut moments = principal;
+    if principal[0] < -tolerance {
+        // What pinocchio loads, lenient loading loads: as is, and said.
+        repairs.push(Repair::IndefiniteInertia {
+            link: link.to_owned(),
+            principal,
+        });
+        return Ok(out);
+    }
     if principal[0] < 0.0 {
-        if principal[0] < -tolerance {
-            return Err(ModelError::InertiaNotPositiveDefinite {
-                link: link.to_owned(),
-                principal,
-            });
-        }
         let eigen = SymmetricEigen::new(*inertia);
         let clamped = eigen.eigenvalues.map(|l| l.max(0.0));
         let v = &eigen.eigenvectors;
@@ -617,6 +625,40 @@ fn build(
         });
     }
 
+    // Mimic tags that cannot couple anything: lenient loading ignores them (pinocchio ignores
+    // every mimic tag), strict loading refuses them below.
+    let mut ignored_mimic = vec![false; robot.joints.len()];
+    if !repairs.strict {
+        for &old in &joint_order {
+            let j = &robot.joints[old];
+            let Some(m) = &j.mimic else { continue };
+            let moves = |j: &urdf_rs::Joint| joint_kind(j).is_ok_and(JointKind::is_one_dof);
+            let reason = if !moves(j) {
+                Some("the joint itself does not move")
+            } else {
+                match joint_by_name.get(m.joint.as_str()) {
+                    None => Some("no joint has that name"),
+                    Some(&t) if !moves(&robot.joints[t]) => Some("that joint does not move"),
+                    Some(_) => None,
+                }
+            };
+            if let Some(reason) = reason {
+                ignored_mimic[old] = true;
+                repairs.list.push(Repair::IgnoredMimic {
+                    joint: j.name.clone(),
+                    target: m.joint.clone(),
+                    reason,
+                });
+            }
+        }
+    }
+    let mimic_of = |old: usize| {
+        robot.joints[old]
+            .mimic
+            .as_ref()
+            .filter(|_| !ignored_mimic[old])
+    };
+
     // Joints (validated), in canonical order; DoFs for independent moving joints.
     let mut joints = Vec::with_capacity(joint_order.len());
     let mut dof_joints = Vec::new();
@@ -655,7 +697,7 @@ fn build(
         } else {
             Vector3::zeros()
         };
-        let dof = if kind.is_one_dof() && j.mimic.is_none() {
+        let dof = if kind.is_one_dof() && mimic_of(old).is_none() {
             dof_joints.push(new);
             Some(dof_joints.len() - 1)
         } else {
@@ -682,8 +724,11 @@ fn build(
     // Mimic couplings, resolved through chains to an independent joint.
     let mut has_mimic = false;
     for ji in 0..joints.len() {
-        let old = &robot.joints[joint_by_name[joints[ji].name.as_str()]];
-        let Some(m) = &old.mimic else { continue };
+        let old_index = joint_by_name[joints[ji].name.as_str()];
+        let old = &robot.joints[old_index];
+        let Some(m) = mimic_of(old_index) else {
+            continue;
+        };
         has_mimic = true;
         let (mut multiplier, mut offset) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
         finite(
@@ -706,8 +751,7 @@ fn build(
                     target: target_name,
                 });
             }
-            let target = &robot.joints[joint_by_name[target_name.as_str()]];
-            match &target.mimic {
+            match mimic_of(joint_by_name[target_name.as_str()]) {
                 None => {
                     // Finite factors can still overflow when multiplied along a chain.
                     finite(
@@ -839,8 +883,6 @@ fn build(
                 Some("a moving link (with the links fixed to it) needs mass > 0")
             } else if bi == 0 {
                 Some("a floating base (with the links fixed to it) needs mass > 0")
-            } else if subtree_mass[bi] <= 0.0 {
-                Some("a moving link with no mass beyond it needs mass > 0 (its joint would move no inertia)")
             } else {
                 None
             };
@@ -851,8 +893,13 @@ fn build(
                     reason,
                 });
             }
-            repairs.list.push(Repair::MasslessBody {
-                link: links[body.link].name.clone(),
+            let link = links[body.link].name.clone();
+            repairs.list.push(if subtree_mass[bi] <= 0.0 {
+                // Its joint moves no inertia: pinocchio loads it; kinematics are fine, and a
+                // simulation's mass policy refuses or fixes it.
+                Repair::MasslessLeaf { link }
+            } else {
+                Repair::MasslessBody { link }
             });
         }
     }
