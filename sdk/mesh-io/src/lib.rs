@@ -1,6 +1,6 @@
 //! `signbot-mesh-io`: the mesh files of robot descriptions.
 //!
-//! - [`MeshLocator`] turns a URDF `<mesh filename>` into a file: `package://NAME/…` searched in
+//! - [`MeshLocator`] (from `signbot_core::model::mesh_path`) turns a URDF `<mesh filename>` into a file: `package://NAME/…` searched in
 //!   a list of folders as ROS does (`--package-path`, `ROS_PACKAGE_PATH`), `file://` and plain
 //!   paths (relative to the URDF's folder).
 //! - [`read_mesh`] reads STL (binary or ASCII) and Wavefront OBJ into one [`TriMesh`] (metres,
@@ -30,11 +30,10 @@
 
 #![warn(missing_docs)]
 
-mod locate;
 mod read;
 
-pub use locate::{MeshLocator, PACKAGE_PATH_ENV};
 pub use read::{read_mesh, read_mesh_bytes, MeshFormat};
+pub use signbot_core::model::mesh_path::{MeshLocator, MeshPathError, PACKAGE_PATH_ENV};
 
 use std::path::PathBuf;
 
@@ -68,38 +67,9 @@ impl TriMesh {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MeshError {
-    /// A `package://` name found in none of the search folders.
-    #[error(
-        "mesh '{filename}': package '{package}' is in none of the search folders [{}] \
-         (add its parent folder with --package-path or {PACKAGE_PATH_ENV})",
-        searched.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-    )]
-    PackageNotFound {
-        /// The filename as the URDF writes it.
-        filename: String,
-        /// The package.
-        package: String,
-        /// The folders searched.
-        searched: Vec<PathBuf>,
-    },
-    /// The file the filename names does not exist.
-    #[error("mesh '{filename}': {} does not exist", path.display())]
-    Missing {
-        /// The filename as the URDF writes it.
-        filename: String,
-        /// Where it was looked for.
-        path: PathBuf,
-    },
-    /// A filename this locator cannot turn into a path (an empty one, a URL scheme other than
-    /// `package://` and `file://`, a relative path without the URDF's folder, `..` out of a
-    /// package).
-    #[error("mesh '{filename}': {detail}")]
-    BadFilename {
-        /// The filename as the URDF writes it.
-        filename: String,
-        /// What is wrong.
-        detail: String,
-    },
+    /// The filename names no file here.
+    #[error(transparent)]
+    Path(#[from] MeshPathError),
     /// A file format not read here.
     #[error("{}: {detail}", path.display())]
     Unsupported {

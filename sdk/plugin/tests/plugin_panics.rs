@@ -49,6 +49,7 @@ fn spec(panic_in: &str) -> WorldSpec {
         initial_v: vec![0.0],
         seed: 0,
         mass_policy: Default::default(),
+        mesh_locator: Default::default(),
         options,
     }
 }

@@ -47,6 +47,10 @@ pub(crate) struct RobotSection {
     pub(crate) base: BaseKind,
     #[serde(default)]
     pub(crate) spawn_height: Option<f64>,
+    /// Folders searched for `package://` meshes (relative to the manifest), before
+    /// `ROS_PACKAGE_PATH`.
+    #[serde(default)]
+    pub(crate) package_path: Vec<String>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

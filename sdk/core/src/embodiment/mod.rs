@@ -331,6 +331,7 @@ pub struct EmbodimentSpec {
     policy: manifest::PolicySection,
     repairs: Vec<crate::model::Repair>,
     mass_policy: crate::sim::MassPolicy,
+    package_paths: Vec<PathBuf>,
 }
 
 impl EmbodimentSpec {
@@ -398,6 +399,12 @@ impl EmbodimentSpec {
     /// warnings of `signbot embodiment check`.
     pub fn repairs(&self) -> &[crate::model::Repair] {
         &self.repairs
+    }
+
+    /// The manifest's `[robot] package_path`, resolved against the manifest's folder: where
+    /// `package://` meshes are searched before `ROS_PACKAGE_PATH`.
+    pub fn package_paths(&self) -> &[PathBuf] {
+        &self.package_paths
     }
 
     /// The manifest's `[simulation] mass_policy`: what the backends do with moving bodies they

@@ -69,6 +69,12 @@ pub(super) fn resolve(
         policy: manifest.policy,
         repairs,
         mass_policy: manifest.simulation.mass_policy,
+        package_paths: manifest
+            .robot
+            .package_path
+            .iter()
+            .map(|p| path.parent().unwrap_or(Path::new("")).join(p))
+            .collect(),
         model,
     })
 }

@@ -47,6 +47,7 @@
 
 mod data;
 mod error;
+pub mod mesh_path;
 mod repair;
 mod urdf;
 mod xml_scan;

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::actuation::Actuator;
 use super::{MassChange, MassPolicy};
 use crate::embodiment::EmbodimentSpec;
+use crate::model::mesh_path::MeshLocator;
 use crate::model::{BaseJoint, LoadOptions, Repair, RobotModel};
 
 /// A flat ground plane at z = 0.
@@ -70,6 +71,10 @@ pub struct WorldSpec {
     /// default, or fix them as named: [`MassPolicy`]).
     #[serde(default)]
     pub mass_policy: MassPolicy,
+    /// Where the URDF's mesh files are (its folder, the `package://` search list): a backend
+    /// that loads collision meshes locates them with it, when it needs them.
+    #[serde(default)]
+    pub mesh_locator: MeshLocator,
     /// Backend-specific settings (e.g. solver iterations), by key: bare, or prefixed with the
     /// backend's name to address one backend only ([`super::backend_options`]).
     #[serde(default)]
@@ -107,6 +112,10 @@ impl WorldSpec {
             initial_v: vec![0.0; model.nv()],
             seed: 0,
             mass_policy: spec.mass_policy(),
+            mesh_locator: MeshLocator::with_env(
+                spec.urdf_path().parent().map(Into::into),
+                spec.package_paths().to_vec(),
+            ),
             options: Default::default(),
         }
     }
@@ -142,6 +151,7 @@ impl WorldSpec {
             initial_v: vec![0.0; model.nv()],
             seed: 0,
             mass_policy: MassPolicy::default(),
+            mesh_locator: MeshLocator::with_env(None, Vec::new()),
             options: Default::default(),
         })
     }

@@ -1,8 +1,49 @@
 //! URDF mesh filenames to files, as ROS resolves them.
+//!
+//! Here, not in `signbot-mesh-io`, because a [`WorldSpec`](crate::sim::WorldSpec) carries its
+//! locator to the backends, which find a robot's collision meshes only when they need them.
 
 use std::path::{Component, Path, PathBuf};
 
-use crate::MeshError;
+use serde::{Deserialize, Serialize};
+
+/// Why a mesh filename names no file here.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MeshPathError {
+    /// A `package://` name found in none of the search folders.
+    #[error(
+        "mesh '{filename}': package '{package}' is in none of the search folders [{}] \
+         (add its parent folder with --package-path or {PACKAGE_PATH_ENV})",
+        searched.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    )]
+    PackageNotFound {
+        /// The filename as the URDF writes it.
+        filename: String,
+        /// The package.
+        package: String,
+        /// The folders searched.
+        searched: Vec<PathBuf>,
+    },
+    /// The file the filename names does not exist.
+    #[error("mesh '{filename}': {} does not exist", path.display())]
+    Missing {
+        /// The filename as the URDF writes it.
+        filename: String,
+        /// Where it was looked for.
+        path: PathBuf,
+    },
+    /// A filename this locator cannot turn into a path (an empty one, a URL scheme other than
+    /// `package://` and `file://`, a relative path without the URDF's folder, `..` out of a
+    /// package).
+    #[error("mesh '{filename}': {detail}")]
+    BadFilename {
+        /// The filename as the URDF writes it.
+        filename: String,
+        /// What is wrong.
+        detail: String,
+    },
+}
 
 /// The environment variable of the package search list (folders separated by `:`), as ROS 1's.
 pub const PACKAGE_PATH_ENV: &str = "ROS_PACKAGE_PATH";
@@ -14,7 +55,8 @@ pub const PACKAGE_PATH_ENV: &str = "ROS_PACKAGE_PATH";
 ///   folder copied as is), then `REST` inside it. `REST` may not leave the package with `..`.
 /// - `file:///abs/path` and absolute paths: as they are.
 /// - Relative paths: against the URDF's folder.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct MeshLocator {
     urdf_dir: Option<PathBuf>,
     package_paths: Vec<PathBuf>,
@@ -51,8 +93,8 @@ impl MeshLocator {
     }
 
     /// The file `filename` names; it must exist.
-    pub fn locate(&self, filename: &str) -> Result<PathBuf, MeshError> {
-        let bad = |detail: &str| MeshError::BadFilename {
+    pub fn locate(&self, filename: &str) -> Result<PathBuf, MeshPathError> {
+        let bad = |detail: &str| MeshPathError::BadFilename {
             filename: filename.to_owned(),
             detail: detail.to_owned(),
         };
@@ -86,7 +128,7 @@ impl MeshLocator {
                         candidate.is_dir().then_some(candidate)
                     }
                 })
-                .ok_or_else(|| MeshError::PackageNotFound {
+                .ok_or_else(|| MeshPathError::PackageNotFound {
                     filename: filename.to_owned(),
                     package: package.to_owned(),
                     searched: searched.clone(),
@@ -112,7 +154,7 @@ impl MeshLocator {
         if path.is_file() {
             Ok(path)
         } else {
-            Err(MeshError::Missing {
+            Err(MeshPathError::Missing {
                 filename: filename.to_owned(),
                 path,
             })
@@ -175,7 +217,7 @@ mod tests {
             .locate("package://other_robot/meshes/foot.stl")
             .unwrap_err();
         let text = e.to_string();
-        assert!(matches!(e, MeshError::PackageNotFound { .. }), "{text}");
+        assert!(matches!(e, MeshPathError::PackageNotFound { .. }), "{text}");
         assert!(
             text.contains("other_robot") && text.contains("ws"),
             "{text}"
@@ -200,7 +242,7 @@ mod tests {
         );
         assert!(matches!(
             l.locate("meshes/none.stl"),
-            Err(MeshError::Missing { .. })
+            Err(MeshPathError::Missing { .. })
         ));
     }
 
@@ -218,7 +260,7 @@ mod tests {
             "meshes/foot.stl",
         ] {
             assert!(
-                matches!(l.locate(f), Err(MeshError::BadFilename { .. })),
+                matches!(l.locate(f), Err(MeshPathError::BadFilename { .. })),
                 "{f:?}: {:?}",
                 l.locate(f)
             );
