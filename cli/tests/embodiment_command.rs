@@ -32,7 +32,7 @@ fn repo(path: &str) -> PathBuf {
 }
 
 #[test]
-fn new_writes_a_skeleton_that_check_accepts_once_filled_in() {
+fn new_writes_a_manifest_with_guessed_gains_that_check_accepts() {
     let dir = TempDir::new("new");
     let urdf = repo("sdk/core/tests/fixtures/urdf/humanoid55_floating.urdf");
     let out = signbot(&[
@@ -48,20 +48,10 @@ fn new_writes_a_skeleton_that_check_accepts_once_filled_in() {
     assert!(out.status.success(), "{}", stderr(&out));
     let manifest = dir.0.join("probe.toml");
 
-    // As written, check asks for the gains.
-    let out = signbot(&["embodiment", "check", manifest.to_str().unwrap()]);
-    assert!(!out.status.success());
-    let err = stderr(&out);
-    assert!(err.contains("kp") && err.contains("probe.toml"), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
-
-    // Filled in, it passes and reports the robot.
+    // As written, with the gains guessed from the model, it passes and reports the robot.
     let text = std::fs::read_to_string(&manifest).unwrap();
-    std::fs::write(
-        &manifest,
-        text.replace("kp = 0.0  # TODO: a positive stiffness", "kp = 50.0"),
-    )
-    .unwrap();
+    assert!(text.contains("# guessed: I = "), "{text}");
+    assert!(!text.contains("kp = 0.0"), "{text}");
     let out = signbot(&["embodiment", "check", manifest.to_str().unwrap(), "--json"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -25,6 +25,7 @@
 //! ```
 
 mod error;
+pub mod infer_gains;
 mod manifest;
 mod resolve;
 pub mod signer;

@@ -2,14 +2,15 @@
 
 use std::fmt::Write as _;
 
+use super::infer_gains::{infer_gains, BANDWIDTH_HZ};
 use super::summary::z_extent;
 use super::{JointGroup, LowerBodyKind};
 use crate::kinematics::{forward_kinematics, link_pose};
 use crate::model::RobotModel;
 
 /// Writes a manifest for `model` with joint groups guessed from the joint names, the spawn height
-/// measured from the collision geometry, and `TODO`s where a person must decide (gains, default
-/// pose, keypoints). `signbot embodiment check` then lists exactly what is still missing.
+/// measured from the collision geometry, PD gains guessed from the model ([`infer_gains`]), and
+/// `TODO`s where a person must decide (default pose, keypoints). `signbot embodiment check` then lists exactly what is still missing.
 ///
 /// `urdf` is the path to write into the manifest (relative to where the manifest will live).
 ///
@@ -116,15 +117,7 @@ pub fn manifest_skeleton(model: &RobotModel, name: &str, urdf: &str) -> String {
         "\n# TODO: the default (standing) pose; joints not listed are 0."
     );
     let _ = writeln!(out, "[default_pose]");
-    let _ = writeln!(out, "\n# TODO: PD gains. τ = kp (q* − q) − kd q̇, clipped to torque_limit (default: URDF effort).");
-    let _ = writeln!(
-        out,
-        "# Add more [[pd]] entries after this one for joints that need other gains."
-    );
-    let _ = writeln!(
-        out,
-        "[[pd]]\njoints = [\"*\"]\nkp = 0.0  # TODO: a positive stiffness\nkd = 0.0"
-    );
+    write_gains(&mut out, model);
     let _ = writeln!(out, "\n[frames]");
     let _ = writeln!(out, "# TODO: keypoint frames to track, e.g. {{ name = \"left_elbow\", link = \"left_elbow_link\" }}.");
     let _ = writeln!(out, "keypoints = []");
@@ -150,6 +143,54 @@ pub fn manifest_skeleton(model: &RobotModel, name: &str, urdf: &str) -> String {
         "\n# Optional: [retarget.body] and [[retarget.hand]] (see the example manifest) to retarget\n# human sign motion onto this robot."
     );
     out
+}
+
+/// One `[[pd]]` entry per DoF with gains guessed from the model ([`infer_gains`]), each
+/// marked as a guess with what it came from.
+fn write_gains(out: &mut String, model: &RobotModel) {
+    let _ = writeln!(
+        out,
+        "\n# PD gains, τ = kp (q* − q) − kd q̇ clipped to torque_limit (default: URDF effort)."
+    );
+    let q = model.neutral_configuration();
+    let Some(gains) = infer_gains(model, q.as_slice()) else {
+        let _ = writeln!(
+            out,
+            "[[pd]]\njoints = [\"*\"]\nkp = 0.0  # TODO: a positive stiffness\nkd = 0.0"
+        );
+        return;
+    };
+    let _ = writeln!(
+        out,
+        "# Guessed (sdk/core/src/embodiment/infer_gains.rs): each joint's reflected inertia I at \
+         the zero pose,\n# a {BANDWIDTH_HZ} Hz bandwidth, critically damped; stiffer where the \
+         weight beyond the joint needs it,\n# softer where the effort limit allows no more. \
+         Review them on the robot."
+    );
+    for (name, g) in model.dof_names().zip(&gains) {
+        if g.kp <= 0.0 {
+            let _ = writeln!(
+                out,
+                "[[pd]]\njoints = [{}]\nkp = 0.0  # TODO: nothing of mass moves here; a positive stiffness\nkd = 0.0",
+                toml_str(name)
+            );
+            continue;
+        }
+        let _ = writeln!(
+            out,
+            "[[pd]]\njoints = [{}]\nkp = {}  # guessed: I = {:.3e}, bound by {}\nkd = {}",
+            toml_str(name),
+            significant(g.kp),
+            g.inertia,
+            g.bound.key(),
+            significant(g.kd)
+        );
+    }
+}
+
+/// `x` with four significant digits, as a TOML float (`1.234e2`).
+fn significant(x: f64) -> String {
+    format!("{x:.3e}")
 }
 
 fn toml_str(s: &str) -> String {
