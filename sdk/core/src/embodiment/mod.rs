@@ -26,6 +26,7 @@
 
 mod error;
 pub mod infer_gains;
+pub mod infer_keypoints;
 mod manifest;
 mod resolve;
 pub mod signer;

@@ -3,10 +3,12 @@
 use std::fmt::Write as _;
 
 use super::infer_gains::{infer_gains, BANDWIDTH_HZ};
+use super::infer_keypoints::infer_keypoints;
 use super::summary::z_extent;
 use super::{JointGroup, LowerBodyKind};
 use crate::kinematics::{forward_kinematics, link_pose};
 use crate::model::RobotModel;
+use crate::side::Side;
 
 /// Writes a manifest for `model` with joint groups guessed from the joint names, the spawn height
 /// measured from the collision geometry, PD gains guessed from the model ([`infer_gains`]), and
@@ -119,8 +121,7 @@ pub fn manifest_skeleton(model: &RobotModel, name: &str, urdf: &str) -> String {
     let _ = writeln!(out, "[default_pose]");
     write_gains(&mut out, model);
     let _ = writeln!(out, "\n[frames]");
-    let _ = writeln!(out, "# TODO: keypoint frames to track, e.g. {{ name = \"left_elbow\", link = \"left_elbow_link\" }}.");
-    let _ = writeln!(out, "keypoints = []");
+    write_keypoints(&mut out, model);
     let contacts: Vec<String> = model
         .links()
         .iter()
@@ -143,6 +144,33 @@ pub fn manifest_skeleton(model: &RobotModel, name: &str, urdf: &str) -> String {
         "\n# Optional: [retarget.body] and [[retarget.hand]] (see the example manifest) to retarget\n# human sign motion onto this robot."
     );
     out
+}
+
+/// The keypoints guessed from the kinematic tree ([`infer_keypoints`]), each marked.
+fn write_keypoints(out: &mut String, model: &RobotModel) {
+    let groups: Vec<Option<JointGroup>> = model.dof_names().map(guess_group).collect();
+    let sides: Vec<Option<Side>> = model
+        .dof_names()
+        .map(|n| side(n).map(|left| if left { Side::Left } else { Side::Right }))
+        .collect();
+    let keypoints = infer_keypoints(model, &groups, &sides);
+    let _ = writeln!(
+        out,
+        "# Keypoints to track, guessed from the kinematic tree and the groups above \
+         (sdk/core/src/embodiment/infer_keypoints.rs):\n# review them, and add any the robot \
+         has that were missed."
+    );
+    let _ = writeln!(out, "keypoints = [");
+    for k in &keypoints {
+        let _ = writeln!(
+            out,
+            "  {{ name = {}, link = {} }},  # guessed: {}",
+            toml_str(&k.name),
+            toml_str(&k.link),
+            k.reason
+        );
+    }
+    let _ = writeln!(out, "]");
 }
 
 /// One `[[pd]]` entry per DoF with gains guessed from the model ([`infer_gains`]), each
