@@ -90,7 +90,7 @@ fn run(args: Args) -> Result<(), Error> {
                 "text": args.text,
                 "report": episode.report,
                 "files": {
-                    "animation": saved.animation, "tracking_plot": saved.tracking_plot,
+                    "animation": saved.animation, "tracking_plot": saved.tracking_plot, "page": saved.page,
                     "metrics": saved.metrics, "trajectory": saved.trajectory,
                 },
             }))?

@@ -72,7 +72,7 @@ fn run(args: Args) -> Result<(), Error> {
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "word": args.word, "report": episode.report,
-                "animation": saved.animation, "tracking_plot": saved.tracking_plot,
+                "animation": saved.animation, "tracking_plot": saved.tracking_plot, "page": saved.page,
             }))?
         );
     }

@@ -85,7 +85,7 @@ fn run(args: Args) -> Result<(), Error> {
         results.push(serde_json::json!({
             "customer": turn, "reply": reply, "report": episode.report,
             "base_drift_m": base_drift, "animation": saved.animation,
-            "tracking_plot": saved.tracking_plot,
+            "tracking_plot": saved.tracking_plot, "page": saved.page,
         }));
     }
     if args.common.json {

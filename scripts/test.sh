@@ -28,6 +28,16 @@ export SIGNBOT_FINGERSPELLING_LEXICON
 # MuJoCo tests fail instead of skipping when it is missing (SIGNBOT_REQUIRE_MUJOCO).
 . "$root/scripts/mujoco-env.sh"
 export SIGNBOT_REQUIRE_MUJOCO=1
+# Headless Chromium (Debian package `chromium`) for the episode viewer's browser test
+# (viz/src/html/browser_tests.rs), which fails instead of skipping without it
+# (SIGNBOT_REQUIRE_BROWSER).
+if ! command -v chromium >/dev/null && ! command -v chromium-headless-shell >/dev/null; then
+  echo "==> installing headless Chromium (apt-get install chromium)"
+  as_root=(); [ "$(id -u)" -eq 0 ] || as_root=(sudo)
+  "${as_root[@]}" apt-get install -y --no-install-recommends chromium \
+    || { "${as_root[@]}" apt-get update && "${as_root[@]}" apt-get install -y --no-install-recommends chromium; }
+fi
+export SIGNBOT_REQUIRE_BROWSER=1
 # Everything the tests cover: MuJoCo, the trainer (candle) and the chat client (HTTP), which the
 # README's first command leaves out (issue 22).
 mujoco_feature=(--features signbot-backend-mujoco/mujoco)
@@ -77,6 +87,16 @@ target/release/signbot conformance \
   --backend "$(lib signbot_backend_rapier_plugin)" --backend "$(lib signbot_backend_mujoco_plugin)" \
   --embodiment h1 --embodiment w1 --embodiment linker_hand \
   --json target/conformance.json --markdown target/conformance.md
+
+# With MuJoCo linked (libmujoco from the venv's wheel, on LD_LIBRARY_PATH above), so the wheel
+# is for this venv: auditwheel's bundling is skipped.
+echo "==> Python package (python/): the wheel built by maturin, installed into $venv, its tests (pytest; Ray on a local 2-CPU cluster)"
+rm -f target/wheels/signbot-*.whl
+PYO3_PYTHON="$venv/bin/python" "$venv/bin/maturin" build --release --quiet -m python/Cargo.toml \
+  --features mujoco --auditwheel skip --target-dir "$root/target" --out "$root/target/wheels" \
+  -i "$venv/bin/python"
+"$venv/bin/pip" install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/signbot-*.whl
+"$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
 
 echo "==> target/ holds $(du -sh target 2>/dev/null | cut -f1)"
 echo "==> all tests passed"

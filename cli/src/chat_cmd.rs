@@ -166,13 +166,14 @@ fn reply_motion(
 }
 
 /// The files `chat` writes into `--out`.
-const CHAT_FILES: [&str; 6] = [
+const CHAT_FILES: [&str; 7] = [
     "reply_clip.json",
     "reply_reference.json",
     "metrics.json",
     "trajectory.json",
     files::PICTURES[0],
     files::PICTURES[1],
+    signbot_viz::EPISODE_HTML,
 ];
 
 /// Checks `--out` before the conversation: a bad one fails now, not after the episode.
@@ -297,6 +298,8 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
             &serde_json::to_string_pretty(t).expect("serializes"),
         )?;
         pictures = run_cmd::pictures(&spec, t, &args.out)?;
+        let text = Some(reply.clone());
+        pictures.extend(run_cmd::episode_page(&spec, t, &args.out, text)?);
     }
     let m = &r.metrics;
     say(
@@ -316,7 +319,7 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
             if pictures.is_empty() {
                 ""
             } else {
-                ", episode.gif, tracking_error.png"
+                ", episode.gif, tracking_error.png, episode.html"
             }
         ),
     );

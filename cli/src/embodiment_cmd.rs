@@ -180,7 +180,7 @@ pub(crate) fn load(plugins: &[PathBuf], target: &str) -> Result<EmbodimentSpec, 
 
 fn check(plugins: &[PathBuf], args: &CheckArgs) -> Result<(), String> {
     let spec = load(plugins, &args.embodiment)?;
-    crate::model_info::warn_repairs(spec.repairs());
+    crate::model_info::warn_repairs(spec.repairs(), false);
     // What the backends will build: a body no engine can simulate fails the check here, with
     // every such link listed, rather than at the first `run`.
     let resolved = WorldSpec::for_embodiment(&spec)
@@ -338,7 +338,7 @@ fn new(args: &NewArgs) -> Result<(), String> {
     crate::files::check_output_dir("--out", out_dir, &[], &[urdf])?;
     let (model, repairs) = RobotModel::from_urdf_file_with(urdf, base, LoadOptions::lenient())
         .map_err(|e| e.to_string())?;
-    crate::model_info::warn_repairs(&repairs);
+    crate::model_info::warn_repairs(&repairs, true);
     let name = match &args.name {
         Some(name) => name.clone(),
         None => name_from_urdf(model.name())?,

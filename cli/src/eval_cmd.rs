@@ -67,6 +67,10 @@ pub(crate) struct EvalArgs {
     pub(crate) backends: Vec<String>,
     #[command(flatten)]
     pub(crate) policy: crate::PolicyArg,
+    /// With `--policy actor.onnx`: the actor's layout file (TOML naming the observation it reads
+    /// and the joints its actions drive; see `signbot run --help`).
+    #[arg(long, value_name = "TOML")]
+    pub(crate) policy_layout: Option<PathBuf>,
     /// Output directory for table.md and results.json.
     #[arg(long, value_name = "DIR", default_value = "signbot-eval")]
     pub(crate) out: PathBuf,
@@ -127,10 +131,10 @@ pub(crate) fn sentence_references(
 fn lower_body(
     method: Method,
     spec: &EmbodimentSpec,
-    policy: &Path,
+    policy: &run_cmd::TrainedPolicy,
 ) -> Result<Box<dyn LowerBodyController>, String> {
     Ok(match method {
-        Method::Signbot => run_cmd::load_lower_body(policy, spec)?,
+        Method::Signbot => run_cmd::load_trained(policy, spec)?,
         Method::PdStand => Box::new(PdStand::new(spec)),
         Method::WholeBody => Box::new(WholeBodyPd::new(spec)),
         Method::AnkleBalance => Box::new(AnkleBalance::new(spec).map_err(|e| e.to_string())?),
@@ -141,7 +145,7 @@ fn episode(
     spec: &EmbodimentSpec,
     backend: &dyn PhysicsBackend,
     method: Method,
-    policy: &Path,
+    policy: &run_cmd::TrainedPolicy,
     sampler: &ReferenceSampler,
     seed: u64,
     args: &EvalArgs,
@@ -193,9 +197,10 @@ pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
         &[Path::new(&args.embodiment)],
     )?;
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
-    let policy = run_cmd::required_policy_dir(args.policy.given(), &spec)?;
+    let policy =
+        run_cmd::required_policy(args.policy.given(), args.policy_layout.as_deref(), &spec)?;
     // Check the policy before the long part.
-    run_cmd::load_lower_body(&policy, &spec)?;
+    run_cmd::load_trained(&policy, &spec)?;
     let backends: Vec<Box<dyn PhysicsBackend>> = args
         .backends
         .iter()
@@ -272,7 +277,7 @@ pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let episodes: Vec<&EpisodeReport> = results.iter().map(|r| &r.2).collect();
     let json = serde_json::json!({
         "embodiment": spec.name(),
-        "policy": policy.display().to_string(),
+        "policy": policy.to_string(),
         "seeds": args.seeds,
         "pushes": !args.no_pushes,
         "randomization": args.randomize,

@@ -47,6 +47,7 @@ mod retarget_cmd;
 mod run_cmd;
 mod train_cmd;
 mod translate_cmd;
+mod view_cmd;
 
 /// A progress bar on stderr, hidden when `quiet` (`--json`) or when stderr is not a terminal.
 pub(crate) fn progress_bar(len: u64, template: &str, quiet: bool) -> ProgressBar {
@@ -242,6 +243,15 @@ enum Command {
     /// translator's confidence.
     #[command(after_help = TRANSLATE_EXAMPLES)]
     Translate(translate_cmd::TranslateArgs),
+    /// Open a recorded episode in 3-D: trajectory.json → one self-contained episode.html.
+    ///
+    /// The robot drawn from its URDF shapes at every recorded tick (fingers included), the
+    /// reference keypoints and a ghost of the reference pose, a timeline, camera presets and the
+    /// tracking-error plots; the page opens offline in a browser (three.js is inlined).
+    #[command(
+        after_help = "Examples:\n  signbot view out/trajectory.json --embodiment h1 --out episode.html\n  signbot view out/trajectory.json --reference hello.sbm --out hello.html"
+    )]
+    View(view_cmd::ViewArgs),
     /// The child side of `conformance` (one backend); prints a JSON report.
     #[command(hide = true)]
     ConformanceWorker(conformance_cmd::WorkerArgs),
@@ -325,6 +335,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval_cmd::run(args, plugins),
         Command::Chat(args) => chat_cmd::run(args, plugins),
         Command::Translate(args) => translate_cmd::run(args),
+        Command::View(args) => view_cmd::run(args, plugins),
 
         Command::ConformanceWorker(args) => conformance_cmd::worker(args, plugins),
     })

@@ -36,7 +36,7 @@ pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
     };
     let (model, repairs) =
         RobotModel::from_urdf_file_with(&args.urdf, base, options).map_err(|e| e.to_string())?;
-    warn_repairs(&repairs);
+    warn_repairs(&repairs, true);
     let q = model.neutral_configuration();
     let mut data = model.data();
     let com = center_of_mass(&model, &mut data, q.as_slice()).map_err(|e| e.to_string())?;
@@ -58,8 +58,10 @@ pub(crate) fn run(args: &ModelArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// Prints what lenient loading repaired, on stderr.
-pub(crate) fn warn_repairs(repairs: &[Repair]) {
+/// Prints what lenient loading repaired, on stderr; the note on merged frames only with
+/// `note_frames` (`embodiment check` leaves it out: a manifest's keypoint frames are merged
+/// frames by design).
+pub(crate) fn warn_repairs(repairs: &[Repair], note_frames: bool) {
     // Massless fixed links are how URDFs name frames (cameras, contacts, sensors): one note for
     // all of them; every other repair changes the robot and gets its own warning.
     let merged: Vec<&str> = repairs
@@ -69,7 +71,7 @@ pub(crate) fn warn_repairs(repairs: &[Repair]) {
             _ => None,
         })
         .collect();
-    if !merged.is_empty() {
+    if note_frames && !merged.is_empty() {
         eprintln!(
             "note: {} massless fixed link(s) kept as frames of their parent bodies: {}",
             merged.len(),

@@ -59,6 +59,11 @@ pub(crate) struct RunArgs {
     pub(crate) lower: Option<LowerChoice>,
     #[command(flatten)]
     pub(crate) policy: crate::PolicyArg,
+    /// With `--policy actor.onnx` (an ONNX actor trained elsewhere: Isaac Lab, rsl_rl, ...): its
+    /// layout file (TOML: `[observation]`, the observation it reads, and `[actions]`, the joints
+    /// its actions drive).
+    #[arg(long, value_name = "TOML")]
+    pub(crate) policy_layout: Option<PathBuf>,
     /// Output directory for metrics.json and trajectory.json.
     #[arg(long, value_name = "DIR", default_value = "signbot-run")]
     pub(crate) out: PathBuf,
@@ -307,7 +312,12 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let (reference, retargeted) = load_reference(&spec, &args.motion, model.as_ref())?;
     let sampler = ReferenceSampler::for_embodiment(reference, &spec)
         .map_err(|e| format!("{}: {e}", args.motion.display()))?;
-    let lower = lower_body(args.lower, &spec, args.policy.given())?;
+    let lower = trained_or_chosen_lower_body(
+        args.lower,
+        &spec,
+        args.policy.given(),
+        args.policy_layout.as_deref(),
+    )?;
     let mut controller =
         DecoupledController::with_reference_tracker(&spec, lower).map_err(|e| e.to_string())?;
     let mut config = EpisodeConfig::for_embodiment(&spec).map_err(|e| e.to_string())?;
@@ -344,17 +354,20 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
 }
 
 /// The files `run` writes into `--out`.
-const RUN_FILES: [&str; 4] = [
+const RUN_FILES: [&str; 5] = [
     "metrics.json",
     "trajectory.json",
     files::PICTURES[0],
     files::PICTURES[1],
+    signbot_viz::EPISODE_HTML,
 ];
 
 /// Checks `--out` before the episode: a bad one fails now, not after the simulation.
 fn check_outputs(args: &RunArgs) -> Result<(), String> {
     let mut inputs = vec![args.motion.as_path(), Path::new(&args.embodiment)];
     inputs.extend(args.smplx_model.path.as_deref());
+    inputs.extend(args.policy.given());
+    inputs.extend(args.policy_layout.as_deref());
     files::check_output_dir("--out", &args.out, &RUN_FILES, &inputs)
 }
 
@@ -376,6 +389,7 @@ fn write_outputs(
         }
         if !args.no_pictures {
             written.extend(pictures(spec, t, out)?);
+            written.extend(episode_page(spec, t, out, None)?);
         }
     }
     Ok(written)
@@ -394,6 +408,27 @@ pub(crate) fn pictures(
     let p = signbot_viz::write_episode_pictures(spec, trajectory, out)
         .map_err(|e| format!("drawing the episode: {e}"))?;
     Ok(vec![p.animation, p.tracking_error])
+}
+
+/// The episode as a 3-D web page, `episode.html` in `out`, with `text` in its caption (none for
+/// an episode that ended before its first tick).
+pub(crate) fn episode_page(
+    spec: &EmbodimentSpec,
+    trajectory: &signbot::control::episode::Trajectory,
+    out: &Path,
+    text: Option<String>,
+) -> Result<Option<PathBuf>, String> {
+    if trajectory.time.is_empty() {
+        return Ok(None);
+    }
+    let path = out.join(signbot_viz::EPISODE_HTML);
+    let options = signbot_viz::PageOptions {
+        text,
+        ..signbot_viz::PageOptions::default()
+    };
+    signbot_viz::write_episode_page(spec, trajectory, &options, &path)
+        .map_err(|e| format!("drawing the episode page: {e}"))?;
+    Ok(Some(path))
 }
 
 fn json<T: serde::Serialize>(value: &T) -> String {
@@ -559,4 +594,111 @@ pub(crate) fn load_lower_body(
         }
         e => e.to_string(),
     })
+}
+
+/// A trained lower body: a directory written by `signbot train`, or an ONNX actor with its
+/// layout file (`--policy actor.onnx --policy-layout layout.toml`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum TrainedPolicy {
+    /// `lower_body.json` and its policy file.
+    Dir(PathBuf),
+    /// An ONNX actor and the layout naming its observation and action joints.
+    Onnx {
+        /// The `.onnx` file.
+        actor: PathBuf,
+        /// The layout TOML.
+        layout: PathBuf,
+    },
+}
+
+impl std::fmt::Display for TrainedPolicy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Dir(dir) => write!(f, "{}", dir.display()),
+            Self::Onnx { actor, layout } => {
+                write!(f, "{} (layout {})", actor.display(), layout.display())
+            }
+        }
+    }
+}
+
+/// Whether `--policy` names an ONNX actor (by its `.onnx` extension).
+fn is_onnx(policy: &Path) -> bool {
+    policy
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("onnx"))
+}
+
+/// The ONNX actor of `--policy` with `--policy-layout`, or `None` when `--policy` is not an
+/// ONNX file; a layout without an ONNX policy, or an ONNX policy without a layout, is an error.
+fn onnx_policy(
+    policy: Option<&Path>,
+    layout: Option<&Path>,
+) -> Result<Option<TrainedPolicy>, String> {
+    match (policy, layout) {
+        (Some(actor), Some(layout)) if is_onnx(actor) => Ok(Some(TrainedPolicy::Onnx {
+            actor: actor.to_path_buf(),
+            layout: layout.to_path_buf(),
+        })),
+        (Some(actor), None) if is_onnx(actor) => Err(format!(
+            "--policy {} is an ONNX actor: give --policy-layout TOML naming the observation it \
+             reads ([observation]) and the joints its actions drive ([actions])",
+            actor.display()
+        )),
+        (_, Some(layout)) => Err(format!(
+            "--policy-layout {} is the layout of an ONNX actor: give it with --policy ACTOR.onnx",
+            layout.display()
+        )),
+        _ => Ok(None),
+    }
+}
+
+/// [`required_policy_dir`] that also takes an ONNX actor with its layout.
+pub(crate) fn required_policy(
+    policy: Option<&Path>,
+    layout: Option<&Path>,
+    spec: &EmbodimentSpec,
+) -> Result<TrainedPolicy, String> {
+    match onnx_policy(policy, layout)? {
+        Some(onnx) => Ok(onnx),
+        None => required_policy_dir(policy, spec).map(TrainedPolicy::Dir),
+    }
+}
+
+/// The lower body of a trained policy (see [`load_lower_body`] for a directory).
+pub(crate) fn load_trained(
+    policy: &TrainedPolicy,
+    spec: &EmbodimentSpec,
+) -> Result<Box<dyn LowerBodyController>, String> {
+    match policy {
+        TrainedPolicy::Dir(dir) => load_lower_body(dir, spec),
+        TrainedPolicy::Onnx { actor, layout } => {
+            let layout = signbot_onnx::PolicyLayout::read(layout).map_err(|e| e.to_string())?;
+            let lower = layout
+                .lower_body(actor, spec)
+                .map_err(|e| format!("--policy {}: {e}", actor.display()))?;
+            Ok(Box::new(lower))
+        }
+    }
+}
+
+/// [`lower_body`], or the ONNX actor of `--policy actor.onnx --policy-layout layout.toml`
+/// (which is the trained lower body: `--lower ppo` or no `--lower`).
+pub(crate) fn trained_or_chosen_lower_body(
+    choice: Option<LowerChoice>,
+    spec: &EmbodimentSpec,
+    policy: Option<&Path>,
+    layout: Option<&Path>,
+) -> Result<Box<dyn LowerBodyController>, String> {
+    match onnx_policy(policy, layout)? {
+        Some(onnx) => match choice {
+            None | Some(LowerChoice::Ppo) => load_trained(&onnx, spec),
+            Some(other) => Err(format!(
+                "--policy {onnx} is a trained lower body, and --lower {} another: give one of them",
+                clap::ValueEnum::to_possible_value(&other)
+                    .map_or_else(|| format!("{other:?}"), |v| v.get_name().to_owned())
+            )),
+        },
+        None => lower_body(choice, spec, policy),
+    }
 }

@@ -134,6 +134,8 @@ pub struct Saved {
     pub animation: PathBuf,
     /// Tracking error over time.
     pub tracking_plot: PathBuf,
+    /// The episode in 3-D in a browser: one self-contained page (`episode.html`).
+    pub page: PathBuf,
 }
 
 /// Writes an episode's metrics, trajectory and pictures into `dir` (created if missing), each
@@ -156,11 +158,15 @@ pub fn save(dir: &Path, spec: &EmbodimentSpec, episode: &Episode) -> Result<Save
         .ok_or("the episode kept no trajectory")?;
     let trajectory_path = write("trajectory.json", serde_json::to_string(trajectory)?)?;
     let pictures = signbot_viz::write_episode_pictures(spec, trajectory, dir)?;
+    let page = dir.join(signbot_viz::EPISODE_HTML);
+    let options = signbot_viz::PageOptions::default();
+    signbot_viz::write_episode_page(spec, trajectory, &options, &page)?;
     Ok(Saved {
         metrics,
         trajectory: trajectory_path,
         animation: pictures.animation,
         tracking_plot: pictures.tracking_error,
+        page,
     })
 }
 
@@ -195,8 +201,9 @@ pub fn describe(report: &EpisodeReport) -> String {
 /// The files, for people.
 pub fn describe_files(saved: &Saved) -> String {
     format!(
-        "  animation      {}\n  tracking plot  {}\n  metrics        {}\n  trajectory     {}",
+        "  animation      {}\n  3-D page       {}\n  tracking plot  {}\n  metrics        {}\n  trajectory     {}",
         saved.animation.display(),
+        saved.page.display(),
         saved.tracking_plot.display(),
         saved.metrics.display(),
         saved.trajectory.display()

@@ -7,7 +7,8 @@
 //! - [`animation`]: an episode as a GIF, the robot's stick figure and keypoints against the
 //!   reference keypoints in a front and a side view;
 //! - [`tracking`]: the tracking error of an episode over time as a figure;
-//! - [`write_episode_pictures`]: both for one episode, into a folder.
+//! - [`write_episode_pictures`]: both for one episode, into a folder;
+//! - [`html`]: an episode as one self-contained 3-D web page (`episode.html`, three.js inlined).
 //!
 //! Every file is written atomically ([`signbot::fs::write_atomically`]); a trajectory that
 //! cannot be drawn (no tick, arrays of the wrong length, NaN positions) is a [`VizError`], and
@@ -19,6 +20,7 @@ pub mod animation;
 pub mod canvas;
 mod check;
 mod error;
+pub mod html;
 pub mod plot;
 #[cfg(test)]
 mod testutil;
@@ -32,6 +34,7 @@ pub use canvas::Canvas;
 pub use embedded_graphics;
 pub use embedded_graphics::pixelcolor::{Rgb888, RgbColor};
 pub use error::VizError;
+pub use html::{write_episode_page, EpisodePage, PageOptions, EPISODE_HTML};
 pub use plot::{Figure, Panel, Series};
 pub use tracking::tracking_error_figure;
 

@@ -105,6 +105,14 @@ pub enum OnnxPolicyError {
         /// tract's message.
         message: String,
     },
+    /// A policy layout file that cannot be read or is not a layout.
+    #[error("the policy layout {file}: {message}")]
+    Layout {
+        /// The path.
+        file: String,
+        /// What is wrong (the operating system's or TOML's message).
+        message: String,
+    },
     /// A network given to an exporter is inconsistent (layer sizes that do not chain, a weight
     /// matrix of the wrong length, ...).
     #[error("cannot export the network: {detail}")]

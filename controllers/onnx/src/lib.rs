@@ -11,12 +11,16 @@
 //!   and [`export_signbot_actor`] SignBot's actor with its per-frame history encoder
 //!   (`Slice`/`Reshape`/`Concat`), both readable by any ONNX runtime.
 //!
+//! * [`PolicyLayout`]: the TOML file beside an actor naming its observation and action joints;
+//!   [`PolicyLayout::lower_body`] loads the actor behind a `PolicyLowerBody`.
+//!
 //! Errors are [`OnnxPolicyError`]; they convert into [`signbot::control::ControlError`].
 
 #![warn(missing_docs)]
 
 mod error;
 mod export;
+mod layout;
 mod policy;
 
 pub use error::{OnnxPolicyError, Side};
@@ -24,4 +28,5 @@ pub use export::{
     export_mlp, export_mlp_with, export_signbot_actor, Activation, BatchDim, DenseLayer,
     ExportOptions, SignbotActor, IR_VERSION, OPSET,
 };
+pub use layout::{PolicyLayout, MAX_LAYOUT_BYTES};
 pub use policy::OnnxPolicy;
