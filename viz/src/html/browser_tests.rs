@@ -435,3 +435,88 @@ fn a_broken_page_is_seen_as_broken() {
     let result = std::panic::catch_unwind(|| check_dom(&chromium, &path, "play=0"));
     assert!(result.is_err(), "a broken page passed the check");
 }
+
+/// The Linker hand with every visual box drawn as a mesh instead: a real robot description's
+/// unit cube (example-robot-data's `box.stl`, ASCII STL) scaled to each box, found through
+/// `package://` and the manifest's `package_path`.
+fn linker_hand_with_meshes(dir: &Path, mesh_present: bool) -> EmbodimentSpec {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let hand = root.join("embodiments/linker_hand");
+    std::fs::create_dir_all(dir.join("cube_pkg/meshes")).unwrap();
+    if mesh_present {
+        std::fs::copy(
+            root.join("sdk/mesh-io/tests/fixtures/example-robot-data/simple_humanoid_box.stl"),
+            dir.join("cube_pkg/meshes/box.stl"),
+        )
+        .unwrap();
+    }
+    let urdf = std::fs::read_to_string(hand.join("linker_hand_right.urdf")).unwrap();
+    // Only the visuals' boxes: `<box size="a b c"/>` → the unit cube scaled by a b c.
+    let mut out = String::new();
+    let mut rest = urdf.as_str();
+    while let Some(v) = rest.find("<visual>") {
+        let end = v + rest[v..].find("</visual>").unwrap();
+        out.push_str(&rest[..v]);
+        let visual = &rest[v..end];
+        out.push_str(&match visual.find("<box size=\"") {
+            Some(b) => {
+                let size_start = b + "<box size=\"".len();
+                let size_end = size_start + visual[size_start..].find('"').unwrap();
+                let close = size_end + visual[size_end..].find("/>").unwrap() + 2;
+                format!(
+                    "{}<mesh filename=\"package://cube_pkg/meshes/box.stl\" scale=\"{}\"/>{}",
+                    &visual[..b],
+                    &visual[size_start..size_end],
+                    &visual[close..]
+                )
+            }
+            None => visual.to_string(),
+        });
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    assert!(
+        out.contains("package://cube_pkg"),
+        "the palm has a visual box"
+    );
+    std::fs::write(dir.join("hand.urdf"), out).unwrap();
+    let manifest = std::fs::read_to_string(hand.join("linker_hand.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"linker_hand_right.urdf\"",
+            "urdf = \"hand.urdf\"\npackage_path = [\".\"]",
+        );
+    std::fs::write(dir.join("hand.toml"), manifest).unwrap();
+    EmbodimentSpec::from_manifest_file(dir.join("hand.toml")).unwrap()
+}
+
+#[test]
+fn mesh_shapes_are_embedded_and_drawn() {
+    let dir = out_dir().join("mesh_hand");
+    let spec = linker_hand_with_meshes(&dir, true);
+    let trajectory = signing(&spec, 2.0);
+    let page = EpisodePage::new(&spec, &trajectory, &PageOptions::default()).unwrap();
+    assert_eq!(page.skipped_meshes(), 0);
+    let html = page.html();
+    let start = html.find("id=\"episode-data\">").unwrap() + "id=\"episode-data\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+    // The palm's box, now a mesh: one file embedded.
+    assert_eq!(data["meshes"].as_array().unwrap().len(), 1);
+    assert_eq!(html.matches("\"kind\":\"mesh\"").count(), 1);
+    // In the browser: drawn, moving, the hand in close-up (the palm is a mesh now).
+    check_robot(&spec, "linker_hand_mesh");
+}
+
+#[test]
+fn a_missing_mesh_is_left_out_and_named() {
+    let dir = out_dir().join("mesh_hand_missing");
+    let spec = linker_hand_with_meshes(&dir, false);
+    let trajectory = signing(&spec, 0.5);
+    let page = EpisodePage::new(&spec, &trajectory, &PageOptions::default()).unwrap();
+    assert!(page.skipped_meshes() > 0);
+    assert!(
+        page.html().contains("box.stl does not exist"),
+        "the note names the file"
+    );
+}

@@ -18,7 +18,8 @@
 //! # Shapes
 //! A link is drawn from its visual shapes, or its collision shapes when it has no visual:
 //! boxes, cylinders, capsules and spheres, in the URDF's material colour (else a colour of the
-//! link's joint group). Mesh shapes are not drawn (mesh files are not embedded); the page says
+//! link's joint group). Mesh shapes (STL, OBJ) are embedded when their files are found; those
+//! that cannot be are left out, and the page says
 //! how many it left out.
 //!
 //! # URL fragment
@@ -173,7 +174,9 @@ impl EpisodePage {
         let model = spec.model();
         let ticks = stored_ticks(&trajectory.time);
         let colours = urdf_colours(spec);
-        let (drawn, skipped_meshes) = drawn_links(spec, &colours);
+        let mut mesh_table = meshes::MeshTable::new(spec);
+        let (drawn, skipped_meshes) = drawn_links(spec, &colours, &mut mesh_table);
+        let (mesh_data, meshes_left_out) = mesh_table.into_json();
 
         // Link world poses of each stored tick, of the robot and of its reference.
         let robot_poses = poses(model, trajectory, &ticks, &drawn, false)?;
@@ -275,6 +278,8 @@ impl EpisodePage {
             "bounds": { "lo": lo, "hi": hi },
             "plots": plots,
             "skipped_meshes": skipped_meshes,
+            "meshes": mesh_data,
+            "meshes_left_out": meshes_left_out,
         });
         // JSON inside a <script> element must neither close it nor open an HTML comment: every
         // "<" (only ever inside a JSON string) is written "\u003c".
@@ -322,7 +327,7 @@ impl EpisodePage {
         self.step
     }
 
-    /// The mesh shapes left out (mesh files are not embedded).
+    /// The mesh shapes left out (not found, unreadable, or over the page's budget).
     pub fn skipped_meshes(&self) -> usize {
         self.skipped_meshes
     }
@@ -421,6 +426,7 @@ fn group_colour(group: Option<JointGroup>) -> [u8; 3] {
 fn drawn_links(
     spec: &EmbodimentSpec,
     colours: &std::collections::HashMap<(String, usize), [u8; 3]>,
+    meshes: &mut meshes::MeshTable,
 ) -> (Vec<DrawnLink>, usize) {
     let model = spec.model();
     // The group of the nearest moving joint at or above each link.
@@ -465,14 +471,25 @@ fn drawn_links(
         let mut colour = None;
         let mut kept = Vec::new();
         for (s, shape) in shapes.iter().enumerate() {
-            if matches!(shape.geometry, Geometry::Mesh { .. }) {
-                skipped += 1;
-                continue;
+            let mut shape = shape.clone();
+            if let Geometry::Mesh { filename, .. } = &shape.geometry {
+                match meshes.add(&link.name, filename) {
+                    // The table's index stands in the filename's place in the page.
+                    Some(i) => {
+                        if let Geometry::Mesh { filename, .. } = &mut shape.geometry {
+                            *filename = i.to_string();
+                        }
+                    }
+                    None => {
+                        skipped += 1;
+                        continue;
+                    }
+                }
             }
             if visual && colour.is_none() {
                 colour = colours.get(&(link.name.clone(), s)).copied();
             }
-            kept.push(shape.clone());
+            kept.push(shape);
         }
         if kept.is_empty() {
             continue;
@@ -589,8 +606,12 @@ fn shape_json(s: &Shape) -> Value {
             json!({ "kind": "capsule", "radius": radius, "length": length })
         }
         Geometry::Sphere { radius } => json!({ "kind": "sphere", "radius": radius }),
-        // Left out by `drawn_links`.
-        Geometry::Mesh { filename, .. } => json!({ "kind": "mesh", "filename": filename }),
+        // `drawn_links` put the mesh's index in the page's table in the filename's place.
+        Geometry::Mesh { filename, scale } => json!({
+            "kind": "mesh",
+            "mesh": filename.parse::<usize>().unwrap_or(usize::MAX),
+            "scale": [scale.x, scale.y, scale.z],
+        }),
     };
     json!({ "geometry": geometry, "origin": origin, "quat_xyzw": q })
 }
@@ -661,5 +682,6 @@ fn escape_html(s: &str) -> String {
 
 #[cfg(test)]
 mod browser_tests;
+mod meshes;
 #[cfg(test)]
 mod tests;

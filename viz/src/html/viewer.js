@@ -20,6 +20,17 @@
     for (let i = 0; i < out.length; i++) out[i] = view.getInt16(2 * i, true);
     return out;
   }
+  // Little-endian f32 / u32 arrays (the meshes), read through a DataView as int16 is.
+  function typed(base64, Kind, get) {
+    const bin = atob(base64);
+    const view = new DataView(new ArrayBuffer(bin.length));
+    for (let i = 0; i < bin.length; i++) view.setUint8(i, bin.charCodeAt(i));
+    const out = new Kind(bin.length >> 2);
+    for (let i = 0; i < out.length; i++) out[i] = get.call(view, 4 * i, true);
+    return out;
+  }
+  const float32 = (b) => typed(b, Float32Array, DataView.prototype.getFloat32);
+  const uint32 = (b) => typed(b, Uint32Array, DataView.prototype.getUint32);
   const poses = int16(data.poses);
   const ghostPoses = data.ghost ? int16(data.ghost) : null;
   const keypoints = int16(data.keypoints);
@@ -51,7 +62,7 @@
   body.querySelector('header h1').textContent = data.title;
   const notes = [`${data.name}, ${frames} ticks`];
   if (data.skipped_meshes > 0) {
-    notes.push(`${data.skipped_meshes} mesh shapes not drawn (mesh files are not embedded)`);
+    notes.push(`${data.skipped_meshes} mesh shapes not drawn: ${data.meshes_left_out.join('; ')}`);
   }
   document.getElementById('note').textContent = notes.join(' · ');
   const legend = document.getElementById('legend');
@@ -100,6 +111,16 @@
       case 'cylinder': return new THREE.CylinderGeometry(g.radius, g.radius, g.length, 24).rotateX(Math.PI / 2);
       case 'capsule': return new THREE.CapsuleGeometry(g.radius, g.length, 6, 16).rotateX(Math.PI / 2);
       case 'sphere': return new THREE.SphereGeometry(g.radius, 20, 14);
+      case 'mesh': {
+        const m = data.meshes[g.mesh];
+        if (!m) return null;
+        const geometry = new THREE.BufferGeometry();
+        geometry.setAttribute('position', new THREE.BufferAttribute(float32(m.positions_f32), 3));
+        geometry.setIndex(new THREE.BufferAttribute(uint32(m.indices_u32), 1));
+        geometry.scale(g.scale[0], g.scale[1], g.scale[2]);
+        geometry.computeVertexNormals();
+        return geometry;
+      }
       default: return null;
     }
   }
