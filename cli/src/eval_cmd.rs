@@ -87,6 +87,10 @@ pub(crate) struct EvalArgs {
     /// With SignBot's domain randomization (friction, masses, gains, gravity), drawn per seed.
     #[arg(long)]
     pub(crate) randomize: bool,
+    /// Also write each episode's 3-D page (`episodes/<backend>_<method>_<sentence>_<seed>.html`,
+    /// about 0.5 MB per second of episode).
+    #[arg(long)]
+    pub(crate) pages: bool,
     /// Print the table's rows as a JSON array on stdout (results.json holds everything).
     #[arg(long)]
     pub(crate) json: bool,
@@ -141,15 +145,28 @@ fn lower_body(
     })
 }
 
+/// One episode of the table: a method on a sentence with a seed, and where its page goes.
+struct Job<'a> {
+    method: Method,
+    sampler: &'a ReferenceSampler,
+    seed: u64,
+    /// The page's path and the sentence for its caption (`--pages`).
+    page: Option<(&'a Path, &'a str)>,
+}
+
 fn episode(
     spec: &EmbodimentSpec,
     backend: &dyn PhysicsBackend,
-    method: Method,
     policy: &run_cmd::TrainedPolicy,
-    sampler: &ReferenceSampler,
-    seed: u64,
+    job: Job<'_>,
     args: &EvalArgs,
 ) -> Result<EpisodeReport, String> {
+    let Job {
+        method,
+        sampler,
+        seed,
+        page,
+    } = job;
     let mut controller =
         DecoupledController::with_reference_tracker(spec, lower_body(method, spec, policy)?)
             .map_err(|e| e.to_string())?;
@@ -160,7 +177,7 @@ fn episode(
     // the controller: the tracking error is reported in E_dof instead.
     let mut config = EpisodeConfig::for_embodiment(spec).map_err(|e| e.to_string())?;
     config.seed = seed;
-    config.record_trajectory = false;
+    config.record_trajectory = page.is_some();
     config.start = StartPose::Reference;
     if !args.no_pushes {
         config.pushes = Some(Pushes::signbot());
@@ -172,10 +189,18 @@ fn episode(
     let mut world = backend
         .create_world(&WorldSpec::for_embodiment(spec).with_seed(seed))
         .map_err(|e| e.to_string())?;
-    EpisodeRunner::new(spec, backend.name())
+    let episode = EpisodeRunner::new(spec, backend.name())
         .run(world.as_mut(), &mut controller, sampler, &config)
-        .map(|e| e.report)
-        .map_err(|e| e.to_string())
+        .map_err(|e| e.to_string())?;
+    if let (Some((path, text)), Some(trajectory)) = (page, &episode.trajectory) {
+        let options = signbot_viz::PageOptions {
+            text: Some(text.to_owned()),
+            ..signbot_viz::PageOptions::default()
+        };
+        signbot_viz::write_episode_page(spec, trajectory, &options, path)
+            .map_err(|e| format!("drawing {}: {e}", path.display()))?;
+    }
+    Ok(episode.report)
 }
 
 pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
@@ -234,19 +259,29 @@ pub(crate) fn run(args: &EvalArgs, plugins: &[PathBuf]) -> Result<(), String> {
         "{elapsed_precise} [{bar:30}] {pos}/{len} episodes {msg}",
         args.json,
     );
+    let pages = args.out.join("episodes");
+    if args.pages {
+        std::fs::create_dir_all(&pages)
+            .map_err(|e| format!("cannot create {}: {e}", pages.display()))?;
+    }
     let results: Vec<(usize, Method, EpisodeReport)> = jobs
         .par_iter()
         .map(|&(b, m, s, seed)| {
-            let r = episode(
-                &spec,
-                backends[b].as_ref(),
-                m,
-                &policy,
-                &samplers[s],
+            let path = pages.join(format!(
+                "{}_{}_{s}_{seed}.html",
+                backends[b].name(),
+                serde_json::to_value(m)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_owned))
+                    .unwrap_or_default()
+            ));
+            let job = Job {
+                method: m,
+                sampler: &samplers[s],
                 seed,
-                args,
-            )
-            .map(|r| (b, m, r));
+                page: args.pages.then_some((path.as_path(), SENTENCES[s])),
+            };
+            let r = episode(&spec, backends[b].as_ref(), &policy, job, args).map(|r| (b, m, r));
             bar.set_message(format!("{} {m:?} seed {seed}", backends[b].name()));
             bar.inc(1);
             r
