@@ -299,7 +299,7 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
         )?;
         pictures = run_cmd::pictures(&spec, t, &args.out)?;
         let text = Some(reply.clone());
-        pictures.extend(run_cmd::episode_page(&spec, t, &args.out, text)?);
+        pictures.extend(run_cmd::episode_page(&spec, t, &args.out, text, None)?);
     }
     let m = &r.metrics;
     say(

@@ -13,6 +13,7 @@ use signbot::control::{
 use signbot::embodiment::{EmbodimentSpec, LowerBodyKind};
 use signbot::limits;
 use signbot::motion::io::{read_motion, read_reference, read_smplx_model, SmplxModel};
+use signbot::motion::keypoints::KeypointClip;
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::{HumanMotion, RobotReference, SmplxClip};
 use signbot::retarget::body::BodyRetargetOptions;
@@ -303,6 +304,20 @@ fn check_numbers(args: &RunArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// The human's keypoints of a motion file, for the episode page: a keypoint clip as read, an
+/// SMPL-X clip by its skeleton's forward kinematics. `None`, with a notice, when they cannot be
+/// had (the page then shows the robot alone).
+fn human_keypoints(motion: &Path, model: Option<&SmplxModel>) -> Option<KeypointClip> {
+    let clip = match read_motion(motion) {
+        Ok(HumanMotion::Keypoints(k)) => Ok(k),
+        Ok(HumanMotion::Smplx(clip)) => skeleton_for(model, &clip)
+            .and_then(|s| KeypointClip::from_smplx(&clip, &s).map_err(|e| e.to_string())),
+        Err(e) => Err(e.to_string()),
+    };
+    clip.map_err(|e| eprintln!("notice: the episode page shows no human signer: {e}"))
+        .ok()
+}
+
 pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     check_numbers(args)?;
     check_outputs(args)?;
@@ -310,6 +325,15 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let backend = backends::resolve(&args.backend.name, plugins)?;
     let model = args.smplx_model.load()?;
     let (reference, retargeted) = load_reference(&spec, &args.motion, model.as_ref())?;
+    // The signer beside the robot on the episode page, from the episode's start on.
+    let human = if retargeted && !args.no_pictures {
+        human_keypoints(&args.motion, model.as_ref()).map(|clip| {
+            let start = (args.start_time * clip.fps).round().max(0.0) as usize;
+            clip.slice(start.min(clip.frames().saturating_sub(1)), clip.frames())
+        })
+    } else {
+        None
+    };
     let sampler = ReferenceSampler::for_embodiment(reference, &spec)
         .map_err(|e| format!("{}: {e}", args.motion.display()))?;
     let lower = trained_or_chosen_lower_body(
@@ -349,7 +373,7 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let episode = runner
         .run(world.as_mut(), &mut controller, &sampler, &config)
         .map_err(|e| e.to_string())?;
-    let written = write_outputs(args, &spec, &episode)?;
+    let written = write_outputs(args, &spec, &episode, human)?;
     print_summary(args, &episode, retargeted, &written)
 }
 
@@ -377,6 +401,7 @@ fn write_outputs(
     args: &RunArgs,
     spec: &EmbodimentSpec,
     episode: &Episode,
+    human: Option<KeypointClip>,
 ) -> Result<Vec<PathBuf>, String> {
     let out = args.out.as_path();
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
@@ -389,7 +414,7 @@ fn write_outputs(
         }
         if !args.no_pictures {
             written.extend(pictures(spec, t, out)?);
-            written.extend(episode_page(spec, t, out, None)?);
+            written.extend(episode_page(spec, t, out, None, human)?);
         }
     }
     Ok(written)
@@ -417,6 +442,7 @@ pub(crate) fn episode_page(
     trajectory: &signbot::control::episode::Trajectory,
     out: &Path,
     text: Option<String>,
+    human: Option<KeypointClip>,
 ) -> Result<Option<PathBuf>, String> {
     if trajectory.time.is_empty() {
         return Ok(None);
@@ -424,6 +450,7 @@ pub(crate) fn episode_page(
     let path = out.join(signbot_viz::EPISODE_HTML);
     let options = signbot_viz::PageOptions {
         text,
+        human,
         ..signbot_viz::PageOptions::default()
     };
     signbot_viz::write_episode_page(spec, trajectory, &options, &path)

@@ -174,3 +174,35 @@ fn an_all_masked_pose_file_is_refused_with_the_reason() {
     );
     assert!(!written);
 }
+
+#[test]
+fn run_on_a_pose_recording_draws_the_signer_beside_the_robot() {
+    let out = temp("run-page");
+    let run = signbot(&[
+        "run",
+        "--embodiment",
+        "h1",
+        "--motion",
+        LETTER_H,
+        "--duration",
+        "0.5",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let page = std::fs::read_to_string(out.join("episode.html")).unwrap();
+    let start = page.find("id=\"episode-data\">").unwrap() + "id=\"episode-data\">".len();
+    let end = start + page[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&page[start..end]).unwrap();
+    let human = &data["human"];
+    // Nine body points and both hands' 21 landmarks, joined by 8 + 2 × 21 bones.
+    assert_eq!(human["count"], 51);
+    assert_eq!(human["bones"].as_array().unwrap().len(), 50);
+    assert!(!human["points"].as_str().unwrap().is_empty());
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -78,16 +78,20 @@ pub struct PageOptions {
     pub glosses: Vec<GlossSpan>,
     /// Draw the reference pose as a translucent ghost (the page can hide it).
     pub ghost: bool,
+    /// The human signer's keypoints, for an episode performed from a keypoint or SMPL-X clip:
+    /// drawn beside the robot, in step with it.
+    pub human: Option<signbot::motion::keypoints::KeypointClip>,
 }
 
 impl Default for PageOptions {
-    /// No title, text or gloss; the ghost drawn.
+    /// No title, text, gloss or human; the ghost drawn.
     fn default() -> Self {
         Self {
             title: None,
             text: None,
             glosses: Vec::new(),
             ghost: true,
+            human: None,
         }
     }
 }
@@ -195,16 +199,31 @@ impl EpisodePage {
         let keypoints = keypoints_of(&trajectory.keypoints);
         let reference = keypoints_of(&trajectory.reference_keypoints);
 
+        let human = options
+            .human
+            .as_ref()
+            .map(|clip| human::beside_robot(clip, trajectory, &keypoints, &ticks));
         // One position step for everything: the largest coordinate fits 16 bits.
         let positions = robot_poses
             .iter()
             .chain(ghost.iter().flatten())
             .flat_map(|p| p[..3].iter())
             .chain(keypoints.iter())
-            .chain(reference.iter());
+            .chain(reference.iter())
+            .chain(human.iter().flatten().filter(|x| x.is_finite()));
         let largest = positions.fold(0.0f64, |m, x| m.max(x.abs()));
         let step = (largest / 32000.0).max(1e-6);
-        let (lo, hi) = bounds(robot_poses.iter().map(|p| &p[..3]), &keypoints, &reference);
+        // The camera frames the human too (an absent hand's NaN triples left out whole).
+        let keypoints_and_human: Vec<f64> = keypoints
+            .iter()
+            .copied()
+            .chain(human.iter().flatten().copied().filter(|x| x.is_finite()))
+            .collect();
+        let (lo, hi) = bounds(
+            robot_poses.iter().map(|p| &p[..3]),
+            &keypoints_and_human,
+            &reference,
+        );
 
         let figure = tracking_error_figure(spec, trajectory)?;
         let plots: Vec<Value> = figure
@@ -278,6 +297,7 @@ impl EpisodePage {
             "bounds": { "lo": lo, "hi": hi },
             "plots": plots,
             "skipped_meshes": skipped_meshes,
+            "human": human.as_ref().map(|h| human::json_of(encode_positions(h, step))),
             "meshes": mesh_data,
             "meshes_left_out": meshes_left_out,
         });
@@ -635,10 +655,18 @@ fn encode_poses(poses: &[[f64; 7]], step: f64) -> String {
     base64(&bytes)
 }
 
+/// Positions as int16 multiples of `step`; a NaN (an absent hand) as `i16::MIN`.
 fn encode_positions(v: &[f64], step: f64) -> String {
     let bytes: Vec<u8> = v
         .iter()
-        .flat_map(|&x| quantize(x, step).to_le_bytes())
+        .flat_map(|&x| {
+            if x.is_nan() {
+                i16::MIN
+            } else {
+                quantize(x, step)
+            }
+            .to_le_bytes()
+        })
         .collect();
     base64(&bytes)
 }
@@ -682,6 +710,7 @@ fn escape_html(s: &str) -> String {
 
 #[cfg(test)]
 mod browser_tests;
+mod human;
 mod meshes;
 #[cfg(test)]
 mod tests;

@@ -69,7 +69,8 @@
   legend.innerHTML = nKeypoints > 0
     ? '<span class="swatch" style="background:#ff7f0e"></span>robot keypoints' +
       '<span class="swatch" style="border:2px solid #2ca02c;width:7px;height:7px"></span>reference keypoints' +
-      (ghostPoses ? '<span class="swatch" style="background:#6fbf73;opacity:.5"></span>reference pose (ghost)' : '')
+      (ghostPoses ? '<span class="swatch" style="background:#6fbf73;opacity:.5"></span>reference pose (ghost)' : '') +
+      (data.human ? '<span class="swatch" style="background:#7b3fa0"></span>human signer' : '')
     : (ghostPoses ? '<span class="swatch" style="background:#6fbf73;opacity:.5"></span>reference pose (ghost)' : '');
 
   // ---- scene: z-up data under one group turned to three.js's y-up ------------------------
@@ -176,6 +177,41 @@
   const robotDots = nKeypoints > 0 ? pointCloud(false) : null;
   const referenceRings = nKeypoints > 0 ? pointCloud(true) : null;
 
+  // The human signer beside the robot (a keypoint or SMPL-X input): joints and bones.
+  const human = data.human ? (() => {
+    const source = int16(data.human.points);
+    const n = data.human.count;
+    if (source.length !== frames * n * 3) throw new Error('episode data: human keypoints truncated');
+    const positions = new Float32Array(3 * n);
+    const joints = new THREE.BufferGeometry();
+    joints.setAttribute('position', new THREE.BufferAttribute(positions, 3));
+    const dots = new THREE.Points(joints, new THREE.PointsMaterial({ color: 0x7b3fa0, size: 6, sizeAttenuation: false }));
+    const index = new Uint32Array(data.human.bones.flat());
+    const lines = new THREE.BufferGeometry();
+    lines.setAttribute('position', joints.attributes.position);
+    lines.setIndex(new THREE.BufferAttribute(index, 1));
+    const bones = new THREE.LineSegments(lines, new THREE.LineBasicMaterial({ color: 0x7b3fa0 }));
+    dots.frustumCulled = bones.frustumCulled = false;
+    world.add(dots);
+    world.add(bones);
+    return { source, n, positions, attribute: joints.attributes.position, dots, bones };
+  })() : null;
+  // An absent hand (-32768) folds onto its wrist: nothing drawn, and no NaN for three.js.
+  const WRIST = [5, 6];
+  function placeHuman(f) {
+    if (!human) return;
+    const o = 3 * human.n * f;
+    for (let p = 0; p < human.n; p++) {
+      let src = o + 3 * p;
+      if (human.source[src] === -32768) {
+        const hand = p >= 9 + 21 ? 1 : 0;
+        src = o + 3 * WRIST[hand];
+      }
+      for (let c = 0; c < 3; c++) human.positions[3 * p + c] = human.source[src + c] * step;
+    }
+    human.attribute.needsUpdate = true;
+  }
+
   // ---- posing ---------------------------------------------------------------------------
   let frame = 0;
   function place(groups, source, f) {
@@ -197,6 +233,7 @@
     if (ghostPoses) place(ghost, ghostPoses, frame);
     placePoints(robotDots, keypoints, frame);
     placePoints(referenceRings, referenceKeypoints, frame);
+    placeHuman(frame);
     timeline.value = String(frame);
     updateCaption();
     drawPlots();
