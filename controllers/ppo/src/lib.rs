@@ -22,7 +22,7 @@
 //!   curve's plot). Without it the crate is the runtime half — [`PpoPolicy`], the lower-body
 //!   files, the simulated environment — which is what running a shipped policy needs (issue 22:
 //!   a first build without candle's 40 crates).
-//! * [`Trainer`] (feature `train`): `new`, `train(iterations, callback)` with [`IterationStats`] per iteration,
+//! * `Trainer` (feature `train`): `new`, `train(iterations, callback)` with `IterationStats` per iteration,
 //!   checkpoints (`save`/`resume`: safetensors with every parameter and Adam's moments + JSON),
 //!   `training.csv` and `reward.png`, all written atomically. Nothing is printed.
 //! * [`PpoPolicy`]: the exported mean network in one self-describing safetensors file, run with

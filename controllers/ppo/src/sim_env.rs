@@ -27,7 +27,7 @@ use signbot::control::{
 use signbot::embodiment::{EmbodimentSpec, JointGroup};
 use signbot::kinematics;
 use signbot::motion::{FiniteDifference, RobotReference};
-use signbot::sim::{PhysicsBackend, World, WorldSpec};
+use signbot::sim::{Command, PhysicsBackend, SimError, World, WorldSpec};
 
 use crate::{PpoError, VecEnv};
 
@@ -170,6 +170,10 @@ pub struct SimVecEnv {
     slots: Vec<Slot>,
     observation_size: usize,
     action_size: usize,
+    /// Physics steps per env step (physics rate / control rate).
+    decimation: usize,
+    /// The embodiment's default pose (what [`SimVecEnv::step_physics`] holds after a reset).
+    default_pose: Vec<f64>,
 }
 
 impl SimVecEnv {
@@ -253,17 +257,61 @@ impl SimVecEnv {
             });
         }
         let action_size = config.action.dofs.len();
+        // The episode stepper checked that the rates divide.
+        let rates = spec.rates();
+        let physics_hz = config.episode.physics_hz.unwrap_or(rates.physics_hz);
+        let control_hz = config.episode.control_hz.unwrap_or(rates.control_hz);
+        let decimation = (physics_hz / control_hz).round() as usize;
         Ok(Self {
             config,
             slots,
             observation_size,
             action_size,
+            decimation,
+            default_pose: spec.default_pose().to_vec(),
         })
     }
 
     /// The configuration.
     pub fn config(&self) -> &SimEnvConfig {
         &self.config
+    }
+
+    /// Physics steps per env step (the physics rate over the control rate).
+    pub fn decimation(&self) -> usize {
+        self.decimation
+    }
+
+    /// The physics of `ticks` env steps alone: every world takes `ticks × decimation` steps under
+    /// the PD command it holds, in parallel as [`VecEnv::step`] runs them, with no controller,
+    /// observation, reward or policy. The reference that an env step's cost is measured against
+    /// (issue 22: `controllers/ppo/benches/env_vs_physics.rs`). A world that diverges is put back
+    /// at its episode's start and holds the default pose; the episodes then go on from the
+    /// states these steps left.
+    pub fn step_physics(&mut self, ticks: usize) -> Result<(), PpoError> {
+        let steps = ticks * self.decimation;
+        let (config, pose) = (&self.config, &self.default_pose);
+        self.slots
+            .par_iter_mut()
+            .enumerate()
+            .try_for_each(|(e, slot)| {
+                for _ in 0..steps {
+                    match slot.world.step() {
+                        Ok(()) => {}
+                        Err(SimError::Diverged { .. }) => {
+                            slot.restart(config).map_err(|x| env_error(e, x))?;
+                            slot.world
+                                .command(Command::Pd {
+                                    targets: pose,
+                                    feedforward: None,
+                                })
+                                .map_err(|x| env_error(e, x))?;
+                        }
+                        Err(x) => return Err(env_error(e, x)),
+                    }
+                }
+                Ok(())
+            })
     }
 }
 
