@@ -29,8 +29,8 @@ pub enum MeshPolicy {
 ///
 /// | key | type | default | meaning |
 /// | --- | --- | --- | --- |
-/// | `solver_iterations` | integer ≥ 1 | 4 | rapier's solver substeps per step (`num_solver_iterations`) |
-/// | `pgs_iterations` | integer ≥ 1 | 1 | PGS iterations per substep (`num_internal_pgs_iterations`) |
+/// | `solver_iterations` | integer ≥ 1 | 2 | rapier's solver substeps per step (`num_solver_iterations`) |
+/// | `pgs_iterations` | integer ≥ 1 | 2 | PGS iterations per substep (`num_internal_pgs_iterations`) |
 /// | `pd` | `"implicit"` / `"explicit"` | `"implicit"` | how PD commands are applied ([`PdMode`]) |
 /// | `self_collision` | bool | false | collide the robot's links with each other (never parent/child) |
 /// | `ccd` | bool | false | continuous collision detection on the robot's bodies |
@@ -44,6 +44,11 @@ pub enum MeshPolicy {
 /// multibody of their own. Every DoF stays a reduced coordinate; rapier's cost per step, which
 /// grows as bodies × DoFs² of each multibody, drops several-fold for a 55-DoF humanoid cut at
 /// its hands.
+///
+/// The defaults (2 substeps of 2 PGS iterations, rapier's own are 4 of 1) halve the cost of a
+/// step: each substep rebuilds every multibody's mass matrix, about 80 % of a step. The implicit
+/// PD needs no substeps for stability, and on H1 performing `h1_sign`'s sentence the paper's
+/// tracking figures stay within 4 % of those at 4 substeps (README.md, Settings).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// Solver substeps per step.
@@ -65,8 +70,8 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            solver_iterations: 4,
-            pgs_iterations: 1,
+            solver_iterations: 2,
+            pgs_iterations: 2,
             pd: PdMode::Implicit,
             self_collision: false,
             ccd: false,

@@ -74,7 +74,9 @@ fn implicit_pd_matches_the_reference_backends_explicit_law_where_that_is_stable(
     // At the physics rate of the embodiments (5 ms) and moderate gains (ω dt = 0.07).
     let (l, kp, kd, target) = (0.5, 50.0, 2.0, 0.5);
     let inertia = l * l + 1e-4;
-    let spec = rotor(l, kp, kd, 1e3, 0.005);
+    // At rapier's 4 substeps: the default 2 halve the substeps of the implicit discretization
+    // and its deviation from the reference reaches 0.0202 rad (README.md, Actuation).
+    let spec = rotor(l, kp, kd, 1e3, 0.005).with_option("solver_iterations", json!(4));
     let mut implicit = RapierBackend.create_world(&spec).unwrap();
     let mut explicit = RapierBackend
         .create_world(&spec.clone().with_option("pd", json!("explicit")))
@@ -153,7 +155,9 @@ fn stiff_pd_on_a_light_link_is_stable_only_implicitly() {
 #[test]
 fn saturated_pd_applies_the_torque_limit_like_the_explicit_law() {
     // Kp 1000 on a 0.25 kg·m² rotor with a 5 N·m limit: a 1 rad step saturates for ~0.4 s.
-    let spec = rotor(0.5, 1000.0, 60.0, 5.0, 0.005);
+    // At rapier's 4 substeps: with the default 2 the spring's end-of-step law exceeds the limit
+    // in some step, by what the law changes within it (README.md, Actuation).
+    let spec = rotor(0.5, 1000.0, 60.0, 5.0, 0.005).with_option("solver_iterations", json!(4));
     let mut implicit = RapierBackend.create_world(&spec).unwrap();
     let mut reference = ReferenceBackend.create_world(&spec).unwrap();
     pd(&mut *implicit, &[1.0], None);
@@ -192,8 +196,10 @@ fn feedforward_raw_torques_and_gain_scales() {
         "with kp doubled {q}"
     );
 
-    // A pure feed-forward (no gains) is an explicit torque; raw torques are clipped.
-    let spec = rotor(0.5, 0.0, 0.0, 3.0, 0.001);
+    // A pure feed-forward (no gains) is an explicit torque; raw torques are clipped. At rapier's
+    // 4 substeps, whose semi-implicit Euler overshoots θ by 1 / (4 · 300) < 1e-3 (the default 2:
+    // 1.7e-3).
+    let spec = rotor(0.5, 0.0, 0.0, 3.0, 0.001).with_option("solver_iterations", json!(4));
     let mut world = RapierBackend.create_world(&spec).unwrap();
     let mut reference = ReferenceBackend.create_world(&spec).unwrap();
     world.command(Command::Torque(&[10.0])).unwrap();
