@@ -14,11 +14,10 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use signbot::cerebral::Generator;
 use signbot_cerebral::generate::LexiconGenerator;
 use signbot_examples::{
-    backend, describe, describe_files, exit_code, perform, retarget, save, shipped_policy_dir,
-    CommonArgs, Error, Stage,
+    backend, describe, describe_files, exit_code, gloss_spans, perform, retarget, save_with,
+    shipped_policy_dir, CommonArgs, Error, Stage,
 };
 
 /// H1 signs a sentence in simulation (PPO lower body, reference tracker upper body) and draws it.
@@ -44,8 +43,10 @@ fn run(args: Args) -> Result<(), Error> {
 
     // 1. Text → sign motion (SMPL-X), from the built-in lexicon.
     let t = Stage::start();
-    let mut generator = LexiconGenerator::builtin()?;
-    let clip = generator.generate(&args.text)?;
+    let generator = LexiconGenerator::builtin()?;
+    let (stitched, plan) = generator.generate_stitched(&args.text)?;
+    let glosses = gloss_spans(&stitched, &plan);
+    let clip = stitched.clip;
     args.common.say(format!(
         "[signs]     \"{}\": {:.2} s of ASL ({} frames) in {:.0} ms",
         args.text,
@@ -80,7 +81,12 @@ fn run(args: Args) -> Result<(), Error> {
 
     // 4. Metrics, trajectory and pictures.
     let out = args.common.out_dir("h1_sign");
-    let saved = save(&out, &spec, &episode)?;
+    let page = signbot_viz::PageOptions {
+        text: Some(args.text.clone()),
+        glosses,
+        ..signbot_viz::PageOptions::default()
+    };
+    let saved = save_with(&out, &spec, &episode, &page)?;
     args.common
         .say(format!("[files]\n{}", describe_files(&saved)));
     if args.common.json {

@@ -141,6 +141,40 @@ pub struct Saved {
 /// Writes an episode's metrics, trajectory and pictures into `dir` (created if missing), each
 /// file atomically.
 pub fn save(dir: &Path, spec: &EmbodimentSpec, episode: &Episode) -> Result<Saved, Error> {
+    save_with(dir, spec, episode, &signbot_viz::PageOptions::default())
+}
+
+/// When each gloss of a text signed by the lexicon is signed \[s\], for the episode page's
+/// caption: a sign by its gloss, a fingerspelled word as `FS-` and its letters.
+pub fn gloss_spans(
+    stitched: &signbot_cerebral::synth::stitch::Stitched,
+    plan: &[signbot_cerebral::generate::Planned],
+) -> Vec<signbot_viz::GlossSpan> {
+    use signbot_cerebral::generate::PlanKind;
+    let fps = stitched.clip.fps;
+    let glosses = plan.iter().filter_map(|p| match &p.kind {
+        PlanKind::Sign(g) => Some(g.clone()),
+        PlanKind::Spelled(units) => Some(format!("FS-{}", units.join("").to_uppercase())),
+        PlanKind::Unmatched => None,
+    });
+    // One stitched part per signed or spelled token, in order.
+    glosses
+        .zip(&stitched.segments)
+        .map(|(gloss, &(start, end))| signbot_viz::GlossSpan {
+            start: start as f64 / fps,
+            end: end as f64 / fps,
+            gloss,
+        })
+        .collect()
+}
+
+/// [`save`] with the episode page's options (its caption's text and glosses).
+pub fn save_with(
+    dir: &Path,
+    spec: &EmbodimentSpec,
+    episode: &Episode,
+    options: &signbot_viz::PageOptions,
+) -> Result<Saved, Error> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let write = |name: &str, text: String| -> Result<PathBuf, Error> {
         let path = dir.join(name);
@@ -159,8 +193,7 @@ pub fn save(dir: &Path, spec: &EmbodimentSpec, episode: &Episode) -> Result<Save
     let trajectory_path = write("trajectory.json", serde_json::to_string(trajectory)?)?;
     let pictures = signbot_viz::write_episode_pictures(spec, trajectory, dir)?;
     let page = dir.join(signbot_viz::EPISODE_HTML);
-    let options = signbot_viz::PageOptions::default();
-    signbot_viz::write_episode_page(spec, trajectory, &options, &page)?;
+    signbot_viz::write_episode_page(spec, trajectory, options, &page)?;
     Ok(Saved {
         metrics,
         trajectory: trajectory_path,

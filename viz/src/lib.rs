@@ -34,7 +34,7 @@ pub use canvas::Canvas;
 pub use embedded_graphics;
 pub use embedded_graphics::pixelcolor::{Rgb888, RgbColor};
 pub use error::VizError;
-pub use html::{write_episode_page, EpisodePage, PageOptions, EPISODE_HTML};
+pub use html::{write_episode_page, EpisodePage, GlossSpan, PageOptions, EPISODE_HTML};
 pub use plot::{Figure, Panel, Series};
 pub use tracking::tracking_error_figure;
 
