@@ -7,8 +7,9 @@
 //!   damping and Coulomb friction as `frictionloss`, plus any `armature` option), named as in the
 //!   URDF; mimic joints are `<equality><joint polycoef>` couplings. A floating root gets a
 //!   `<freejoint>`.
-//! - Collision primitives as geoms (box, sphere, cylinder, capsule); meshes are skipped (listed in
-//!   a comment) or refused, see [`MeshPolicy`]. Geoms carry no mass (`inertiafromgeom="false"`):
+//! - Collision primitives as geoms (box, sphere, cylinder, capsule), and meshes (STL, OBJ) as
+//!   mesh assets MuJoCo collides through their convex hulls, or skipped (listed in a comment) or
+//!   refused, see [`MeshPolicy`]. Geoms carry no mass (`inertiafromgeom="false"`):
 //!   the mass properties are exactly the model's.
 //! - One actuator per DoF, in the SDK's DoF order: `<position kp kv forcerange>` servos (implicit
 //!   PD) or `<motor ctrlrange>` (explicit PD), clipped at ± the spec's torque limit.
@@ -111,6 +112,14 @@ struct Writer<'a> {
     props: &'a [MassProps],
     out: String,
     skipped: Vec<String>,
+    /// Mesh assets in order of first use: the file, its scale, the asset's name and the mesh
+    /// (read here and written inline: MuJoCo's own reader takes binary STL only).
+    mesh_assets: Vec<(
+        std::path::PathBuf,
+        [f64; 3],
+        String,
+        signbot_mesh_io::TriMesh,
+    )>,
     geoms: Vec<(String, usize)>,
     free_joint: Option<String>,
     /// Joint names in MJCF order (= MuJoCo's qpos order after the free joint).
@@ -118,6 +127,98 @@ struct Writer<'a> {
 }
 
 impl Writer<'_> {
+    /// The asset name of a collision mesh, located and read now: a missing or unreadable file
+    /// is an error naming the link and the file.
+    fn mesh_asset(
+        &mut self,
+        link: &str,
+        filename: &str,
+        scale: &nalgebra::Vector3<f64>,
+    ) -> Result<String, SimError> {
+        let invalid = |detail: String| SimError::InvalidSpec {
+            detail: format!("link '{link}': {detail} (or set mesh_collisions = \"skip\")"),
+        };
+        let path = self
+            .robot
+            .mesh_locator
+            .locate(filename)
+            .map_err(|e| invalid(e.to_string()))?;
+        let path = path.canonicalize().unwrap_or(path);
+        let scale = [scale.x, scale.y, scale.z];
+        if let Some((_, _, name, _)) = self
+            .mesh_assets
+            .iter()
+            .find(|(p, s, _, _)| *p == path && *s == scale)
+        {
+            return Ok(name.clone());
+        }
+        let mesh = signbot_mesh_io::read_mesh(&path).map_err(|e| invalid(e.to_string()))?;
+        let name = format!("mesh{}", self.mesh_assets.len());
+        self.mesh_assets.push((path, scale, name.clone(), mesh));
+        Ok(name)
+    }
+
+    /// The geom of collision shape `k` of link `l` (a primitive, a mesh asset, or a comment
+    /// for a skipped mesh).
+    fn collision_geom(&mut self, d: usize, l: usize, k: usize) -> Result<(), SimError> {
+        let link = &self.robot.model.links()[l];
+        let shape = &link.collisions[k];
+        let pose = link.placement.compose(&shape.origin);
+        let (kind, size) = match &shape.geometry {
+            Geometry::Box { size } => ("box", vec![size.x / 2.0, size.y / 2.0, size.z / 2.0]),
+            Geometry::Sphere { radius } => ("sphere", vec![*radius]),
+            Geometry::Cylinder { radius, length } => ("cylinder", vec![*radius, length / 2.0]),
+            Geometry::Capsule { radius, length } => ("capsule", vec![*radius, length / 2.0]),
+            Geometry::Mesh { filename, scale } if self.settings.meshes == MeshPolicy::Load => {
+                let asset = self.mesh_asset(&link.name, filename, scale)?;
+                let geom_name = format!("{}:{k}", link.name);
+                self.line(
+                    d,
+                    &format!(
+                        "<geom name=\"{}\" type=\"mesh\" mesh=\"{asset}\"{}/>",
+                        esc(&geom_name),
+                        pose_attrs(&pose)
+                    ),
+                );
+                self.geoms.push((geom_name, l));
+                return Ok(());
+            }
+            Geometry::Mesh { filename, .. } => {
+                if self.settings.meshes == MeshPolicy::Error {
+                    return Err(SimError::InvalidSpec {
+                        detail: format!(
+                            "link '{}' collides with mesh '{filename}', and \
+                             mesh_collisions = \"error\" refuses meshes",
+                            link.name
+                        ),
+                    });
+                }
+                self.skipped.push(format!("{}: {filename}", link.name));
+                self.line(
+                    d,
+                    &format!(
+                        "<!-- link '{}': mesh '{}' skipped (mesh_collisions = \"skip\") -->",
+                        comment(&link.name),
+                        comment(filename)
+                    ),
+                );
+                return Ok(());
+            }
+        };
+        let geom_name = format!("{}:{k}", link.name);
+        self.line(
+            d,
+            &format!(
+                "<geom name=\"{}\" type=\"{kind}\" size=\"{}\"{}/>",
+                esc(&geom_name),
+                nums(&size),
+                pose_attrs(&pose)
+            ),
+        );
+        self.geoms.push((geom_name, l));
+        Ok(())
+    }
+
     fn line(&mut self, depth: usize, text: &str) {
         for _ in 0..depth {
             self.out.push_str("  ");
@@ -210,53 +311,8 @@ impl Writer<'_> {
             if link.body != b {
                 continue;
             }
-            for (k, shape) in link.collisions.iter().enumerate() {
-                let pose = link.placement.compose(&shape.origin);
-                let (kind, size) = match &shape.geometry {
-                    Geometry::Box { size } => {
-                        ("box", vec![size.x / 2.0, size.y / 2.0, size.z / 2.0])
-                    }
-                    Geometry::Sphere { radius } => ("sphere", vec![*radius]),
-                    Geometry::Cylinder { radius, length } => {
-                        ("cylinder", vec![*radius, length / 2.0])
-                    }
-                    Geometry::Capsule { radius, length } => {
-                        ("capsule", vec![*radius, length / 2.0])
-                    }
-                    Geometry::Mesh { filename, .. } => {
-                        if self.settings.meshes == MeshPolicy::Error {
-                            return Err(SimError::InvalidSpec {
-                                detail: format!(
-                                    "link '{}' collides with mesh '{filename}'; the mujoco backend \
-                                     does not load meshes (use primitives, or mesh_collisions = \
-                                     \"skip\")",
-                                    link.name
-                                ),
-                            });
-                        }
-                        self.skipped.push(format!("{}: {filename}", link.name));
-                        self.line(
-                            d,
-                            &format!(
-                                "<!-- link '{}': mesh '{}' skipped (the backend loads no meshes) -->",
-                                comment(&link.name),
-                                comment(filename)
-                            ),
-                        );
-                        continue;
-                    }
-                };
-                let geom_name = format!("{}:{k}", link.name);
-                self.line(
-                    d,
-                    &format!(
-                        "<geom name=\"{}\" type=\"{kind}\" size=\"{}\"{}/>",
-                        esc(&geom_name),
-                        nums(&size),
-                        pose_attrs(&pose)
-                    ),
-                );
-                self.geoms.push((geom_name, l));
+            for k in 0..link.collisions.len() {
+                self.collision_geom(d, l, k)?;
             }
             if l != model.bodies()[b].link {
                 self.line(
@@ -301,6 +357,7 @@ pub(crate) fn build(
         props,
         out: String::new(),
         skipped: Vec::new(),
+        mesh_assets: Vec::new(),
         geoms: Vec::new(),
         free_joint: None,
         joint_order: Vec::new(),
@@ -449,6 +506,34 @@ pub(crate) fn build(
         PdMode::Implicit => q[qo..].to_vec(),
         PdMode::Explicit => vec![0.0; model.dof()],
     };
+    // The collision meshes the bodies named (MuJoCo resolves names after parsing the file).
+    if !w.mesh_assets.is_empty() {
+        let assets: Vec<String> = w
+            .mesh_assets
+            .iter()
+            .map(|(path, scale, name, mesh)| {
+                let vertex: Vec<f64> = mesh.vertices.iter().flatten().map(|&x| x.into()).collect();
+                let face: Vec<String> = mesh
+                    .triangles
+                    .iter()
+                    .flatten()
+                    .map(ToString::to_string)
+                    .collect();
+                format!(
+                    "<!-- {} -->\n    <mesh name=\"{name}\" scale=\"{}\" vertex=\"{}\" face=\"{}\"/>",
+                    comment(&path.to_string_lossy()),
+                    nums(scale),
+                    nums(&vertex),
+                    face.join(" ")
+                )
+            })
+            .collect();
+        w.line(1, "<asset>");
+        for a in &assets {
+            w.line(2, a);
+        }
+        w.line(1, "</asset>");
+    }
     w.line(1, "<keyframe>");
     let ctrl_attr = if ctrl.is_empty() {
         String::new()

@@ -46,6 +46,8 @@ pub(crate) struct Robot {
     pub(crate) mimic_bodies: Vec<usize>,
     /// Each link's body and its pose in the body's frame.
     link_bodies: Vec<(usize, Se3)>,
+    /// Where the URDF's collision meshes are.
+    pub(crate) mesh_locator: signbot_core::model::mesh_path::MeshLocator,
 }
 
 impl Robot {
@@ -101,6 +103,7 @@ impl Robot {
                 contact_slot,
                 mimic_bodies,
                 link_bodies,
+                mesh_locator: spec.mesh_locator.clone(),
             },
             env,
         ))

@@ -20,9 +20,13 @@ pub enum PdMode {
     Explicit,
 }
 
-/// What to do with `<mesh>` collision geometry (which this backend does not load).
+/// What to do with `<mesh>` collision geometry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MeshPolicy {
+    /// Load each mesh (STL or OBJ, found through the spec's `mesh_locator`) as a MuJoCo mesh
+    /// asset, which MuJoCo collides through its convex hull; a missing file is an error naming
+    /// it. The default.
+    Load,
     /// Skip mesh collisions (listed by `skipped_meshes` and as comments in the MJCF).
     Skip,
     /// Refuse the spec.
@@ -101,7 +105,7 @@ impl Armature {
 /// | `integrator` | `"euler"`, `"rk4"`, `"implicit"`, `"implicitfast"`, `"discrete"` | `discrete` (implicit PD), `implicitfast` (explicit PD) | MuJoCo's integrator ([`Integrator`]) |
 /// | `iterations` | integer ≥ 1 | 100 | constraint solver iterations |
 /// | `self_collision` | bool | false | collide the robot's links with each other (never parent/child) |
-/// | `mesh_collisions` | `"skip"` / `"error"` | `"skip"` | mesh collision geometry ([`MeshPolicy`]) |
+/// | `mesh_collisions` | `"load"` / `"skip"` / `"error"` | `"load"` | mesh collision geometry ([`MeshPolicy`]) |
 /// | `armature` | number ≥ 0, or `{joint: number}` | none | rotor inertia on the DoF joints ([`Armature`]) |
 /// | `memory_mib` | integer ≥ 1 | 16 | MuJoCo's arena (contacts, constraints) per world \[MiB\] |
 #[derive(Debug, Clone, PartialEq)]
@@ -129,7 +133,7 @@ impl Default for Settings {
             integrator: Integrator::Discrete,
             iterations: 100,
             self_collision: false,
-            meshes: MeshPolicy::Skip,
+            meshes: MeshPolicy::Load,
             armature: Armature::None,
             memory_mib: 16,
         }
@@ -211,7 +215,8 @@ impl Settings {
                     })?
                 }
                 "mesh_collisions" => {
-                    s.meshes = match choice(value, &["skip", "error"])?.as_str() {
+                    s.meshes = match choice(value, &["load", "skip", "error"])?.as_str() {
+                        "load" => MeshPolicy::Load,
                         "skip" => MeshPolicy::Skip,
                         _ => MeshPolicy::Error,
                     }

@@ -117,6 +117,10 @@ fn meshes_are_skipped_with_a_reason_or_refused() {
         <collision><geometry><mesh filename="package://m/base.stl"/></geometry></collision>
         <collision><geometry><sphere radius="0.1"/></geometry></collision></link></robot>"#;
     let spec = WorldSpec::from_urdf(urdf, true).unwrap();
+    // Loaded by default (meshes.rs): this one's package is nowhere, an error naming it.
+    let missing = mjcf_from_spec(&spec).unwrap_err().to_string();
+    assert!(missing.contains("package 'm'"), "{missing}");
+    let spec = spec.with_option("mesh_collisions", serde_json::json!("skip"));
     let xml = mjcf_from_spec(&spec).unwrap();
     assert!(
         xml.contains("<!-- link 'base': mesh 'package://m/base.stl' skipped"),
@@ -125,7 +129,7 @@ fn meshes_are_skipped_with_a_reason_or_refused() {
     assert_eq!(count(&xml, "type=\"sphere\""), 1);
     let refuse = spec.with_option("mesh_collisions", serde_json::json!("error"));
     let err = mjcf_from_spec(&refuse).unwrap_err();
-    assert!(err.to_string().contains("does not load meshes"), "{err}");
+    assert!(err.to_string().contains("refuses meshes"), "{err}");
 }
 
 #[test]
@@ -137,8 +141,9 @@ fn bad_specs_are_refused_before_mujoco() {
     let good = WorldSpec::from_urdf(&pendulum_urdf(1.0), false).unwrap();
     let mut massless = good.clone();
     massless.urdf = urdf.to_owned();
+    // Loaded (a massless leaf is fine for kinematics), refused by the world's mass policy.
     let err = mjcf_from_spec(&massless).unwrap_err();
-    assert!(matches!(err, SimError::InvalidSpec { .. }), "{err}");
+    assert!(matches!(err, SimError::NonPhysical { .. }), "{err}");
     assert!(err.to_string().contains("arm"), "{err}");
     // Wrong sizes and values.
     let mut bad = good.clone();

@@ -8,8 +8,7 @@
 //! per body of the SDK's [`RobotModel`](signbot_core::model::RobotModel) (fixed links merged), its
 //! mass properties set from the model (colliders are massless), one revolute or prismatic
 //! multibody joint per DoF with its position limits, the root free (floating base) or fixed.
-//! Collision primitives become colliders (meshes are skipped: see
-//! [`MeshPolicy`]); the robot does not collide with itself unless `self_collision` is set, and
+//! Collision primitives become colliders, and meshes their convex hulls (see [`MeshPolicy`]); the robot does not collide with itself unless `self_collision` is set, and
 //! never parent with child. The ground is a half-space below z = 0.
 //!
 //! # Conventions
@@ -67,6 +66,7 @@ use rapier3d as rapier;
 use rapier3d_f64 as rapier;
 
 mod convert;
+mod mesh;
 mod robot;
 mod settings;
 mod world;

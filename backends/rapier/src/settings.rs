@@ -15,9 +15,12 @@ pub enum PdMode {
     Explicit,
 }
 
-/// What to do with `<mesh>` collision geometry (which this backend does not load).
+/// What to do with `<mesh>` collision geometry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MeshPolicy {
+    /// Collide through each mesh's convex hull (STL or OBJ, found through the spec's
+    /// `mesh_locator`; a missing or unreadable file is an error naming it). The default.
+    ConvexHull,
     /// Skip mesh collisions (listed by [`crate::RapierWorld::skipped_meshes`]).
     Skip,
     /// Refuse the spec.
@@ -34,7 +37,7 @@ pub enum MeshPolicy {
 /// | `pd` | `"implicit"` / `"explicit"` | `"implicit"` | how PD commands are applied ([`PdMode`]) |
 /// | `self_collision` | bool | false | collide the robot's links with each other (never parent/child) |
 /// | `ccd` | bool | false | continuous collision detection on the robot's bodies |
-/// | `mesh_collisions` | `"skip"` / `"error"` | `"skip"` | mesh collision geometry ([`MeshPolicy`]) |
+/// | `mesh_collisions` | `"convex_hull"` / `"skip"` / `"error"` | `"convex_hull"` | mesh collision geometry ([`MeshPolicy`]) |
 /// | `split_links` | array of link names | `[]` | cut the multibody at these links (see below) |
 ///
 /// `split_links` trades exactness for speed: each named link (which must hang from its parent by
@@ -75,7 +78,7 @@ impl Default for Settings {
             pd: PdMode::Implicit,
             self_collision: false,
             ccd: false,
-            meshes: MeshPolicy::Skip,
+            meshes: MeshPolicy::ConvexHull,
             split_links: Vec::new(),
         }
     }
@@ -142,11 +145,13 @@ impl Settings {
                 }
                 "mesh_collisions" => {
                     s.meshes = match value.as_str() {
+                        Some("convex_hull") => MeshPolicy::ConvexHull,
                         Some("skip") => MeshPolicy::Skip,
                         Some("error") => MeshPolicy::Error,
                         _ => {
                             return Err(invalid(format!(
-                                "option '{key}' = {value}; expected \"skip\" or \"error\""
+                                "option '{key}' = {value}; expected \"convex_hull\", \"skip\" \
+                                 or \"error\""
                             )))
                         }
                     }

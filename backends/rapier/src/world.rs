@@ -194,6 +194,9 @@ pub struct RapierWorld {
     state: RobotState,
     diverged: bool,
     skipped_meshes: Vec<String>,
+    /// The convex hull of each mesh collision shape, by (link, shape index): read once, used by
+    /// every rebuild.
+    hulls: Hulls,
     // Scratch.
     q_joint: Vec<f64>,
     v_joint: Vec<f64>,
@@ -271,8 +274,16 @@ impl RapierWorld {
             .map_err(|e| invalid(format!("initial state: {e}")))?;
         check_input("initial v", &spec.initial_v, nv)
             .map_err(|e| invalid(format!("initial state: {e}")))?;
-        let (sim, skipped_meshes) =
-            build(&robot, &settings, &env, &inertias, &q0, &spec.initial_v)?;
+        let hulls = mesh_hulls(&robot.model, &spec.mesh_locator, settings.meshes)?;
+        let (sim, skipped_meshes) = build(
+            &robot,
+            &settings,
+            &env,
+            &inertias,
+            &hulls,
+            &q0,
+            &spec.initial_v,
+        )?;
         let mut world = Self {
             state: RobotState::zeros(nq, nv, dof, contact_links.len()),
             settings,
@@ -290,6 +301,7 @@ impl RapierWorld {
             sim,
             diverged: false,
             skipped_meshes,
+            hulls,
             q_joint: vec![0.0; dof],
             v_joint: vec![0.0; dof],
             explicit: vec![0.0; dof],
@@ -394,7 +406,15 @@ impl RapierWorld {
 
     /// Rebuilds the rapier world at `q`, `v` (after a reset or a change of masses).
     fn rebuild(&mut self, q: &[f64], v: &[f64]) -> Result<(), SimError> {
-        let (sim, skipped) = build(&self.robot, &self.settings, &self.env, &self.inertias, q, v)?;
+        let (sim, skipped) = build(
+            &self.robot,
+            &self.settings,
+            &self.env,
+            &self.inertias,
+            &self.hulls,
+            q,
+            v,
+        )?;
         self.sim = sim;
         self.skipped_meshes = skipped;
         Ok(())
@@ -717,6 +737,37 @@ fn shape(geometry: &Geometry) -> Option<(SharedShape, RPose)> {
     })
 }
 
+/// Convex hulls of mesh collision shapes, by (link, shape index).
+type Hulls = std::collections::HashMap<(usize, usize), SharedShape>;
+
+/// The convex hull of every mesh collision shape of `model` (when `policy` asks for them), each
+/// file read once; a mesh that cannot be found or read is an error naming the link and file.
+fn mesh_hulls(
+    model: &RobotModel,
+    locator: &signbot_core::model::mesh_path::MeshLocator,
+    policy: MeshPolicy,
+) -> Result<Hulls, SimError> {
+    let mut hulls = Hulls::new();
+    if policy != MeshPolicy::ConvexHull {
+        return Ok(hulls);
+    }
+    let mut cache = crate::mesh::HullCache::default();
+    for (l, link) in model.links().iter().enumerate() {
+        for (si, s) in link.collisions.iter().enumerate() {
+            if let Geometry::Mesh { filename, scale } = &s.geometry {
+                let hull = cache.hull(locator, filename, scale).map_err(|e| {
+                    invalid(format!(
+                        "link '{}': {e} (or set mesh_collisions = \"skip\")",
+                        link.name
+                    ))
+                })?;
+                hulls.insert((l, si), hull);
+            }
+        }
+    }
+    Ok(hulls)
+}
+
 /// Builds the rapier world of the robot at `q`, `v` (checked), with the given part inertias.
 // Set-up in rapier's order (bodies, colliders, joints, multibodies, ground) over shared handles.
 #[allow(clippy::too_many_lines)]
@@ -725,6 +776,7 @@ fn build(
     settings: &Settings,
     env: &Env,
     inertias: &[Inertia],
+    hulls: &Hulls,
     q: &[f64],
     v: &[f64],
 ) -> Result<(Sim, Vec<String>), SimError> {
@@ -807,13 +859,14 @@ fn build(
     for (l, link) in model.links().iter().enumerate() {
         let (p, in_part) = robot.link_part[l];
         let to_rapier = Se3::from_translation(-offsets[p]).compose(&in_part);
-        for s in &link.collisions {
-            let Some((shape, shape_frame)) = shape(&s.geometry) else {
+        for (si, s) in link.collisions.iter().enumerate() {
+            let hull = hulls.get(&(l, si)).map(|h| (h.clone(), RPose::IDENTITY));
+            let Some((shape, shape_frame)) = hull.or_else(|| shape(&s.geometry)) else {
                 if let Geometry::Mesh { filename, .. } = &s.geometry {
                     if settings.meshes == MeshPolicy::Error {
                         return Err(invalid(format!(
-                            "link '{}' collides with mesh '{filename}'; the rapier backend does \
-                             not load meshes (use primitives, or mesh_collisions = \"skip\")",
+                            "link '{}' collides with mesh '{filename}', and mesh_collisions = \
+                             \"error\" refuses meshes",
                             link.name
                         )));
                     }

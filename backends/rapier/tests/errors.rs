@@ -110,10 +110,13 @@ fn mesh_collisions_are_skipped_and_listed_or_refused() {
         <collision><geometry><mesh filename="package://r/base.stl"/></geometry></collision>
         <collision><geometry><sphere radius="0.1"/></geometry></collision></link></robot>"#;
     let spec = WorldSpec::from_urdf(urdf, true).unwrap();
-    let world = RapierWorld::new(&spec).unwrap();
+    // Loaded by default (meshes.rs): this one's package is nowhere, an error naming it.
+    assert!(spec_error(&spec).contains("package 'r'"));
+    let skip = spec.clone().with_option("mesh_collisions", json!("skip"));
+    let world = RapierWorld::new(&skip).unwrap();
     assert_eq!(world.skipped_meshes(), ["base: package://r/base.stl"]);
     let strict = spec.with_option("mesh_collisions", json!("error"));
-    assert!(spec_error(&strict).contains("does not load meshes"));
+    assert!(spec_error(&strict).contains("refuses meshes"));
 }
 
 #[test]
