@@ -41,8 +41,8 @@ fn eval_pages_writes_one_page_per_episode() {
             "rapier_whole_body_0_7.html"
         ]
     );
-    let page = std::fs::read_to_string(out.join("episodes/rapier_signbot_0_7.html")).unwrap();
-    assert!(page.starts_with("<!DOCTYPE html>"));
-    assert!(page.contains("\"kind\":\"box\"") || page.contains("\"kind\":\"cylinder\""));
+    let data = common::page_data(&out.join("episodes/rapier_signbot_0_7.html"));
+    assert_eq!(data["name"], "h1");
+    assert!(!data["links"].as_array().unwrap().is_empty());
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -195,10 +195,7 @@ fn run_on_a_pose_recording_draws_the_signer_beside_the_robot() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let page = std::fs::read_to_string(out.join("episode.html")).unwrap();
-    let start = page.find("id=\"episode-data\">").unwrap() + "id=\"episode-data\">".len();
-    let end = start + page[start..].find("</script>").unwrap();
-    let data: serde_json::Value = serde_json::from_str(&page[start..end]).unwrap();
+    let data = common::page_data(&out.join("episode.html"));
     let human = &data["human"];
     // Nine body points and both hands' 21 landmarks, joined by 8 + 2 × 21 bones.
     assert_eq!(human["count"], 51);

@@ -32,7 +32,7 @@ pub enum MeshPolicy {
 ///
 /// | key | type | default | meaning |
 /// | --- | --- | --- | --- |
-/// | `solver_iterations` | integer ≥ 1 | 2 | rapier's solver substeps per step (`num_solver_iterations`) |
+/// | `solver_iterations` | integer ≥ 1 | 3 | rapier's solver substeps per step (`num_solver_iterations`) |
 /// | `pgs_iterations` | integer ≥ 1 | 2 | PGS iterations per substep (`num_internal_pgs_iterations`) |
 /// | `pd` | `"implicit"` / `"explicit"` | `"implicit"` | how PD commands are applied ([`PdMode`]) |
 /// | `self_collision` | bool | false | collide the robot's links with each other (never parent/child) |
@@ -48,10 +48,11 @@ pub enum MeshPolicy {
 /// grows as bodies × DoFs² of each multibody, drops several-fold for a 55-DoF humanoid cut at
 /// its hands.
 ///
-/// The defaults (2 substeps of 2 PGS iterations, rapier's own are 4 of 1) halve the cost of a
-/// step: each substep rebuilds every multibody's mass matrix, about 80 % of a step. The implicit
-/// PD needs no substeps for stability, and on H1 performing `h1_sign`'s sentence the paper's
-/// tracking figures stay within 4 % of those at 4 substeps (README.md, Settings).
+/// The defaults (3 substeps of 2 PGS iterations, rapier's own are 4 of 1) cut the cost of a
+/// step by a quarter: each substep rebuilds every multibody's mass matrix, about 80 % of a step.
+/// The implicit PD needs no substeps for stability; on H1 performing `h1_sign`'s sentence the
+/// paper's tracking figures stay within 7 % of those at 4 substeps, and W1's MPC still turns to
+/// within 1.5° of a person, which it misses by 2° at 2 substeps (README.md, Settings).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// Solver substeps per step.
@@ -73,7 +74,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
-            solver_iterations: 2,
+            solver_iterations: 3,
             pgs_iterations: 2,
             pd: PdMode::Implicit,
             self_collision: false,

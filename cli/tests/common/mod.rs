@@ -10,3 +10,15 @@ pub(crate) fn signbot(args: &[&str]) -> Output {
         .output()
         .expect("the signbot binary runs")
 }
+
+/// The data an `episode.html` embeds (its `episode-data` JSON).
+#[allow(dead_code)]
+pub(crate) fn page_data(page: &std::path::Path) -> serde_json::Value {
+    let html = std::fs::read_to_string(page).expect("the page is there");
+    let start = html
+        .find("id=\"episode-data\">")
+        .expect("the page has its data")
+        + "id=\"episode-data\">".len();
+    let end = start + html[start..].find("</script>").expect("the data ends");
+    serde_json::from_str(&html[start..end]).expect("the data is JSON")
+}
