@@ -3,15 +3,13 @@
 //! while the arms sign, facing a person, and a safe stop when the state goes bad mid-drive.
 //! Every test checks the hard limits at every tick: commanded wheel speed ≤ 16 rad/s (URDF) and
 //! commanded change ≤ α_max·T = 6 rad/s² · 0.02 s (to 1e-9); measured wheel speed ≤ 16 rad/s at
-//! every physics step; measured wheel acceleration over 0.1 s windows ≤ 20 α_max. That last
+//! every physics step; measured wheel acceleration over 0.1 s windows ≤ 15 α_max. That last
 //! tolerance is wide on purpose, and the figure is printed: while the base accelerates it pitches
 //! onto a caster (the pitch moment M a h has nowhere else to go on two wheels), and W1's casters
 //! are *sliding* spheres with the ground's μ = 1 (no caster DoF in the URDF, no per-link friction
 //! in a `WorldSpec`), so the loaded caster drags and releases: stick-slip that jerks the measured
 //! wheel rate by up to ~1–2 rad/s within a tick (measured 28–82 rad/s² over 0.1 s while driving
-//! or turning at rapier's 4 solver substeps, up to 93 rad/s² at the backend's 2 since issue 22;
-//! about α_max or less while holding or after a push). A rolling caster would not. The commanded
-//! acceleration, what the MPC decides, is held to α_max exactly.
+//! or turning; about α_max or less while holding or after a push). A rolling caster would not.
 //!
 //! MuJoCo tests need `--features signbot-backend-mujoco/mujoco` (and the MUJOCO_* environment);
 //! without it they print why and pass, unless SIGNBOT_REQUIRE_MUJOCO is set.
@@ -41,7 +39,7 @@ fn limits(rig: &Rig, what: &str) {
     );
     assert!(meas <= SPEED_LIMIT, "measured {meas} rad/s");
     assert!(
-        meas_acc <= 20.0 * ACCEL_LIMIT,
+        meas_acc <= 15.0 * ACCEL_LIMIT,
         "measured acceleration {meas_acc} rad/s²"
     );
 }
