@@ -105,12 +105,13 @@ pub(crate) struct RunArgs {
     pub(crate) json: bool,
 }
 
-/// A robot reference from a file: a reference as is, or a human clip retargeted on the way.
-pub(crate) fn load_reference(
+/// A robot reference from a file: a reference as is, or a human clip retargeted on the way,
+/// with that human motion (`None` for a reference), read once.
+pub(crate) fn load_motion(
     spec: &EmbodimentSpec,
     motion: &Path,
     model: Option<&SmplxModel>,
-) -> Result<(RobotReference, bool), String> {
+) -> Result<(RobotReference, Option<HumanMotion>), String> {
     use signbot::motion::io::{detect, MotionError};
     // A robot reference by its format tag (JSON or binary); anything else is a clip to retarget.
     let kind = detect(motion).map_err(|e| match e {
@@ -120,7 +121,7 @@ pub(crate) fn load_reference(
     if kind.is_reference() {
         let reference = read_reference(motion).map_err(|e| e.to_string())?;
         check_reference_values(&reference).map_err(|e| format!("{}: {e}", motion.display()))?;
-        return Ok((reference, false));
+        return Ok((reference, None));
     }
     let human = read_motion(motion).map_err(|e| e.to_string())?;
     let reference = match (&human, model) {
@@ -137,7 +138,7 @@ pub(crate) fn load_reference(
     // A clip of absurd numbers can retarget to one: refuse it here rather than perform it.
     check_reference_values(&reference)
         .map_err(|e| format!("retargeting {}: {e}", motion.display()))?;
-    Ok((reference, true))
+    Ok((reference, Some(human)))
 }
 
 /// Bound on a reference's joint positions \[rad or m\]: a revolute joint's range is a few
@@ -304,15 +305,14 @@ fn check_numbers(args: &RunArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// The human's keypoints of a motion file, for the episode page: a keypoint clip as read, an
-/// SMPL-X clip by its skeleton's forward kinematics. `None`, with a notice, when they cannot be
-/// had (the page then shows the robot alone).
-fn human_keypoints(motion: &Path, model: Option<&SmplxModel>) -> Option<KeypointClip> {
-    let clip = match read_motion(motion) {
-        Ok(HumanMotion::Keypoints(k)) => Ok(k),
-        Ok(HumanMotion::Smplx(clip)) => skeleton_for(model, &clip)
+/// The human's keypoints of a motion, for the episode page: a keypoint clip as it is, an SMPL-X
+/// clip by its skeleton's forward kinematics. `None`, with a notice, when they cannot be had
+/// (the page then shows the robot alone).
+fn human_keypoints(human: HumanMotion, model: Option<&SmplxModel>) -> Option<KeypointClip> {
+    let clip = match human {
+        HumanMotion::Keypoints(k) => Ok(k),
+        HumanMotion::Smplx(clip) => skeleton_for(model, &clip)
             .and_then(|s| KeypointClip::from_smplx(&clip, &s).map_err(|e| e.to_string())),
-        Err(e) => Err(e.to_string()),
     };
     clip.map_err(|e| eprintln!("notice: the episode page shows no human signer: {e}"))
         .ok()
@@ -324,15 +324,15 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
     let model = args.smplx_model.load()?;
-    let (reference, retargeted) = load_reference(&spec, &args.motion, model.as_ref())?;
+    let (reference, human) = load_motion(&spec, &args.motion, model.as_ref())?;
+    let retargeted = human.is_some();
     // The signer beside the robot on the episode page, from the episode's start on.
-    let human = if retargeted && !args.no_pictures {
-        human_keypoints(&args.motion, model.as_ref()).map(|clip| {
+    let human = match human {
+        Some(human) if !args.no_pictures => human_keypoints(human, model.as_ref()).map(|clip| {
             let start = (args.start_time * clip.fps).round().max(0.0) as usize;
             clip.slice(start.min(clip.frames().saturating_sub(1)), clip.frames())
-        })
-    } else {
-        None
+        }),
+        _ => None,
     };
     let sampler = ReferenceSampler::for_embodiment(reference, &spec)
         .map_err(|e| format!("{}: {e}", args.motion.display()))?;

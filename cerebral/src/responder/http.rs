@@ -42,12 +42,16 @@ impl std::fmt::Debug for HttpClient {
 
 #[cfg(not(feature = "http"))]
 impl HttpClient {
-    /// Always [`ResponderError::NotBuilt`]: this build has no HTTP stack.
-    pub(super) fn new(_url: &str, _timeout: Duration) -> Result<Self, ResponderError> {
-        Err(ResponderError::NotBuilt {
+    fn not_built() -> ResponderError {
+        ResponderError::NotBuilt {
             component: "the chat-completions responder",
             feature: "http",
-        })
+        }
+    }
+
+    /// Always [`ResponderError::NotBuilt`]: this build has no HTTP stack.
+    pub(super) fn new(_url: &str, _timeout: Duration) -> Result<Self, ResponderError> {
+        Err(Self::not_built())
     }
 
     /// Unreachable: no client exists without the feature.
@@ -56,10 +60,7 @@ impl HttpClient {
         _body: &str,
         _api_key: Option<&str>,
     ) -> Result<HttpAnswer, ResponderError> {
-        Err(ResponderError::NotBuilt {
-            component: "the chat-completions responder",
-            feature: "http",
-        })
+        Err(Self::not_built())
     }
 }
 

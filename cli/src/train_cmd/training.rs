@@ -51,7 +51,7 @@ pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let backend = backends::resolve(&args.backend, plugins)?;
     let mut motions = Vec::new();
     for path in &args.motions {
-        motions.push(run_cmd::load_reference(&spec, path, None)?.0);
+        motions.push(run_cmd::load_motion(&spec, path, None)?.0);
     }
     motions.extend(
         random_upper_body_motions(&spec, args.random_motions, 12.0, args.seed)

@@ -73,13 +73,8 @@ impl ReferenceWorld {
             return Err(invalid("gravity is not finite"));
         }
         model.set_gravity(spec.gravity.into());
+        // `resolve` checked one actuator per DoF.
         let dof = model.dof();
-        if spec.actuators.len() != dof {
-            return Err(invalid(format!(
-                "{} actuators for {dof} DoFs",
-                spec.actuators.len()
-            )));
-        }
         let data = model.data();
         let mut world = Self {
             state: RobotState::zeros(model.nq(), model.nv(), dof, 0),
