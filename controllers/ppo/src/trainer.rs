@@ -93,6 +93,7 @@ struct Rollout {
     values: Vec<f32>,
     rewards: Vec<f32>,
     dones: Vec<bool>,
+    timeouts: Vec<bool>,
 }
 
 /// The PPO trainer (rsl_rl's `OnPolicyRunner` + `PPO`, paper Table B.2) for a [`VecEnv`].
@@ -441,6 +442,7 @@ impl<E: VecEnv> Trainer<E> {
         r.values.resize(steps * n, 0.0);
         r.rewards.resize(steps * n, 0.0);
         r.dones.resize(steps * n, false);
+        r.timeouts.resize(steps * n, false);
         let mut next_obs = vec![0f32; n * o];
         let mut rewards = vec![0f32; n];
         let mut dones = vec![false; n];
@@ -452,7 +454,6 @@ impl<E: VecEnv> Trainer<E> {
             r.obs[so..so + n * o].copy_from_slice(obs);
             let x = Tensor::from_slice(&r.obs[so..so + n * o], (n, o), &Device::Cpu)?;
             let mean = values(&self.net.actor_mean(&x)?.detach())?;
-            let value = values(&self.net.value(&x)?.detach())?;
             for e in 0..n {
                 let mut lp = 0f64;
                 for (j, &s) in std.iter().enumerate() {
@@ -467,7 +468,6 @@ impl<E: VecEnv> Trainer<E> {
                     (lp - log_std_sum - 0.5 * a as f64 * crate::ppo::LN_2PI) as f32;
             }
             r.means[sa..sa + n * a].copy_from_slice(&mean);
-            r.values[s1..s1 + n].copy_from_slice(&value);
             self.env.step(
                 &r.actions[sa..sa + n * a],
                 &mut next_obs,
@@ -493,13 +493,29 @@ impl<E: VecEnv> Trainer<E> {
             if let Some(nm) = &mut self.normalizer {
                 nm.normalize(&mut rewards, &dones, gamma);
             }
-            gae::bootstrap_timeouts(&mut rewards, &value, &timeouts, gamma);
             r.rewards[s1..s1 + n].copy_from_slice(&rewards);
             r.dones[s1..s1 + n].copy_from_slice(&dones);
+            r.timeouts[s1..s1 + n].copy_from_slice(&timeouts);
             std::mem::swap(obs, &mut next_obs);
         }
-        let last = Tensor::from_slice(obs.as_slice(), (n, o), &Device::Cpu)?;
-        let last_values = values(&self.net.value(&last)?.detach())?;
+        // The critic does not change during the rollout, so V(s_t) of every step and of the last
+        // observation come from one batched forward pass after it rather than `steps` small ones
+        // on the env step's critical path (issue 22, goal 3: a small batch costs candle's
+        // per-op overhead, not arithmetic). Same values as per step, up to the kernel's order of
+        // summation.
+        let mut critic_input = Vec::with_capacity((steps + 1) * n * o);
+        critic_input.extend_from_slice(&r.obs);
+        critic_input.extend_from_slice(obs);
+        let mut all_values = values(
+            &self
+                .net
+                .value(&batch(critic_input, (steps + 1) * n, o)?)?
+                .detach(),
+        )?;
+        let last_values = all_values.split_off(steps * n);
+        r.values.copy_from_slice(&all_values);
+        // The timeouts' bootstrap needs V(s_t): after normalization, as per step before.
+        gae::bootstrap_timeouts(&mut r.rewards, &r.values, &r.timeouts, gamma);
         let (mut adv, returns) = gae::gae(
             &r.rewards,
             &r.values,
