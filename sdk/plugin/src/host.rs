@@ -930,12 +930,7 @@ fn check_library_file(path: &Path) -> Result<(), PluginError> {
     };
     // The metadata first: opening a FIFO or a device could block or have effects.
     let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        let what = if meta.is_dir() {
-            "a directory"
-        } else {
-            "not a regular file"
-        };
+    if let Some(what) = signbot_core::limits::non_regular_kind(&meta) {
         return Err(not_a_library(format!("it is {what}")));
     }
     if meta.len() == 0 {

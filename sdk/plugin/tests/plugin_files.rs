@@ -191,7 +191,20 @@ fn a_directory_is_refused_as_not_a_regular_file() {
     let err = Plugin::load(&dir).unwrap_err();
     assert!(matches!(err, PluginError::NotALibrary { .. }), "{err:?}");
     assert_names_file(&err, &dir);
-    assert!(err.to_string().contains("it is a directory"), "{err}");
+    assert!(err.to_string().contains("it is a folder"), "{err}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_device_is_refused_naming_its_kind_before_it_is_opened() {
+    // Opening a device or a FIFO could block or have effects: the kind is read from the metadata
+    // and named, as every other input of signbot is (signbot_core::limits::non_regular_kind).
+    let err = Plugin::load("/dev/null").unwrap_err();
+    assert!(matches!(err, PluginError::NotALibrary { .. }), "{err:?}");
+    assert!(
+        err.to_string().contains("it is a character device"),
+        "{err}"
+    );
 }
 
 #[test]
