@@ -11,7 +11,7 @@ use signbot::control::randomize::{Pushes, Randomization};
 use signbot::control::{
     AnkleBalance, DecoupledController, LowerBodyController, PdStand, ReferenceSampler, WholeBodyPd,
 };
-use signbot::embodiment::EmbodimentSpec;
+use signbot::embodiment::{EmbodimentSpec, LowerBodyKind};
 use signbot::sim::{PhysicsBackend, WorldSpec};
 
 use crate::embodiment::PyEmbodiment;
@@ -44,9 +44,12 @@ pub(crate) fn lower_body(
     layout: Option<&Path>,
 ) -> PyResult<Box<dyn LowerBodyController>> {
     let is_onnx = policy.is_some_and(|p| p.extension().is_some_and(|e| e == "onnx"));
+    // The defaults of `signbot run` without a policy found: MPC for a wheeled base, the PD stand
+    // otherwise.
     let lower = lower.unwrap_or(match (policy, is_onnx) {
         (Some(_), true) => "onnx",
         (Some(_), false) => "ppo",
+        (None, _) if spec.lower_body() == LowerBodyKind::Wheeled => "mpc",
         (None, _) => "pd-stand",
     });
     let need_policy =
@@ -55,6 +58,10 @@ pub(crate) fn lower_body(
         "pd-stand" => Box::new(PdStand::new(spec)),
         "whole-body" => Box::new(WholeBodyPd::new(spec)),
         "ankle-balance" => Box::new(AnkleBalance::new(spec).map_err(errors::control)?),
+        "mpc" => Box::new(
+            signbot_mpc::WheeledMpc::new(spec, signbot_mpc::MpcConfig::default())
+                .map_err(errors::control)?,
+        ),
         "ppo" => signbot_ppo::load_lower_body(need_policy()?, spec).map_err(errors::policy)?,
         "onnx" => {
             let layout = match layout {
@@ -73,7 +80,7 @@ pub(crate) fn lower_body(
         }
         other => {
             return Err(errors::argument(format!(
-                "lower='{other}': expected pd-stand, whole-body, ankle-balance, ppo or onnx"
+                "lower='{other}': expected pd-stand, whole-body, ankle-balance, mpc, ppo or onnx"
             )))
         }
     })

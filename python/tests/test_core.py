@@ -127,6 +127,16 @@ def test_an_episode_as_signbot_run_runs_it(h1, h1_reference):
         signbot.run_episode(h1, h1_reference, policy="/nonexistent/dir")
 
 
+def test_a_wheeled_robot_drives_on_its_mpc_by_default():
+    w1 = signbot.Embodiment("w1")
+    reference = signbot.retarget(w1, waving_motion(1.0))
+    report, _ = signbot.run_episode(w1, reference, duration=0.4, record_trajectory=False)
+    assert report["lower_body"] == "mpc", report["lower_body"]
+    assert report["ticks"] == 20
+    with pytest.raises(signbot.ControlError):
+        signbot.run_episode(signbot.Embodiment("h1"), reference, lower="mpc")
+
+
 def test_the_shipped_policy_acts_on_observations():
     policy = signbot.Policy.ppo(str(REPO / "policies" / "h1" / "policy.safetensors"))
     rng = np.random.default_rng(0)

@@ -31,6 +31,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use signbot::control::observation::Section;
+use signbot::control::policy::Policy;
 use signbot::embodiment::EmbodimentSpec;
 use signbot_backend_mujoco::{availability, MujocoBackend};
 use signbot_ppo::sim_env::{random_upper_body_motions, SimEnvConfig, SimVecEnv};
@@ -213,16 +214,26 @@ fn run() -> Result<(), String> {
         let obs = vec![0.1f32; k * n];
         let mut actions = vec![0f32; k * m];
         let mut times = vec![];
+        let (mut actor_times, mut plain_times) = (vec![], vec![]);
+        let mut plain = trainer.policy().map_err(|e| e.to_string())?;
         for _ in 0..args.reps * 10 {
             let t = Instant::now();
             trainer
                 .act_mean(&obs, &mut actions)
                 .map_err(|e| e.to_string())?;
+            let actor = t.elapsed().as_secs_f64();
             trainer.value(&obs).map_err(|e| e.to_string())?;
             times.push(t.elapsed().as_secs_f64());
+            actor_times.push(actor);
+            let t = Instant::now();
+            for (o, a) in obs.chunks(n).zip(actions.chunks_mut(m)) {
+                plain.act(o, a).map_err(|e| e.to_string())?;
+            }
+            plain_times.push(t.elapsed().as_secs_f64());
         }
-        median(&times)
+        (median(&times), median(&actor_times), median(&plain_times))
     };
+    let (forward, actor_forward, plain_forward) = forward;
     let d = trainer.env().decimation();
     println!(
         "h1 on mujoco, {} envs, {} threads, {} iterations of {steps_per_env} env steps \
@@ -252,6 +263,12 @@ fn run() -> Result<(), String> {
         args.envs,
         1e3 * forward,
         forward * bare / args.envs as f64
+    );
+    println!(
+        "  of which the actor: {:.3} ms; the same actor as the runtime policy (plain f32, row by \
+         row): {:.3} ms",
+        1e3 * actor_forward,
+        1e3 * plain_forward
     );
     println!(
         "RESULT env_vs_physics {} {rate:.1} {bare:.1} {ratio:.4} {iter_rate:.1} {alone_ratio:.4}",
