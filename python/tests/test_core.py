@@ -82,11 +82,10 @@ def test_retargeting_a_clip_and_a_batch_of_files(h1, h1_reference, tmp_path: Pat
     assert ref.embodiment == "h1" and ref.dof_names == h1.dof_names
     assert ref.q.shape == (ref.frames, h1.dof) and ref.qd.shape == ref.q.shape
     assert ref.root_orientation_xyzw.shape == (ref.frames, 4)
-    # The arms move with the clip; the reference stays within the joint limits (the hand
-    # retargeter's optimizer leaves up to 1 mrad of slack at the finger limits).
+    # The arms move with the clip; the reference stays within the joint limits.
     lower, upper = h1.position_limits
     assert np.ptp(ref.q, axis=0).max() > 0.1
-    assert np.all(ref.q >= lower - 1.5e-3) and np.all(ref.q <= upper + 1.5e-3)
+    assert np.all(ref.q >= lower) and np.all(ref.q <= upper)
     ref.write(str(tmp_path / "ref.sbm"))
     back = signbot.read_reference(str(tmp_path / "ref.sbm"))
     np.testing.assert_array_equal(back.q, ref.q)

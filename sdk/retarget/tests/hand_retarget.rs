@@ -151,8 +151,14 @@ fn known_answer(
                 .unwrap()
                 .to_vec();
             evaluations += hand.last_stats().evaluations;
-            // The first output of a clip is the unfiltered solution.
-            assert_eq!(got, hand.solution());
+            // The first output of a clip is the unfiltered solution, clipped to the limits.
+            let clipped: Vec<f64> = hand
+                .solution()
+                .iter()
+                .zip(&lim)
+                .map(|(x, l)| x.clamp(l.0, l.1))
+                .collect();
+            assert_eq!(got, clipped);
             max_error(&fk_vectors(spec, config, fixed_q, &got), &wanted)
         })
         .collect();
@@ -324,6 +330,46 @@ fn warm_start_is_cheaper_than_cold_starts_on_a_smooth_motion() {
 }
 
 #[test]
+fn output_stays_within_the_joint_limits_when_the_optimum_is_past_them() {
+    // Fingertip vectors of poses at the joint limits: the optimiser's box (limits ± 1e-3) lets
+    // the solution sit past a limit; what is written into a reference must not (it did, by up to
+    // 1 mrad, on H1's fingers).
+    let spec = linker();
+    let config = &spec.hand_retarget()[0];
+    let lim = limits(&spec, config);
+    let mut hand = HandRetargeter::new(spec.model(), config, &[]).unwrap();
+    let mut past = 0usize;
+    for corner in 0..8 {
+        let pose: Vec<f64> = lim
+            .iter()
+            .enumerate()
+            .map(|(k, &(lo, hi))| if (corner >> (k % 3)) & 1 == 1 { hi } else { lo })
+            .collect();
+        let wanted = fk_vectors(&spec, config, &[], &pose);
+        for _ in 0..20 {
+            let y = hand
+                .retarget(&keypoints_for(config, &wanted, Vector3::zeros()))
+                .unwrap()
+                .to_vec();
+            for (k, (&v, &(lo, hi))) in y.iter().zip(&lim).enumerate() {
+                assert!(lo <= v && v <= hi, "DoF {k}: {v} outside [{lo}, {hi}]");
+            }
+            let x = hand.solution();
+            past += x
+                .iter()
+                .zip(&lim)
+                .filter(|(v, l)| **v < l.0 || **v > l.1)
+                .count();
+        }
+    }
+    // The case this guards: the unclipped solution does leave the limits here.
+    assert!(
+        past > 0,
+        "no solution went past a limit: the test no longer tests the clip"
+    );
+}
+
+#[test]
 fn low_pass_filter_follows_its_recurrence() {
     let spec = linker();
     let config = &spec.hand_retarget()[0];
@@ -343,11 +389,16 @@ fn low_pass_filter_follows_its_recurrence() {
                 .to_vec();
             let x = hand.solution();
             match &previous {
-                // y₀ = x₀, also after a reset.
-                None => assert_eq!(y, x),
+                // y₀ = clip(x₀), also after a reset.
+                None => {
+                    for k in 0..y.len() {
+                        assert_eq!(y[k], x[k].clamp(lim[k].0, lim[k].1), "{k}");
+                    }
+                }
                 Some(prev) => {
                     for k in 0..y.len() {
-                        let expected = prev[k] + alpha * (x[k] - prev[k]);
+                        let expected =
+                            (prev[k] + alpha * (x[k] - prev[k])).clamp(lim[k].0, lim[k].1);
                         assert!((y[k] - expected).abs() < 1e-15, "{k}: {} {expected}", y[k]);
                     }
                     assert!(y != x, "the filter lags the solution");

@@ -34,7 +34,10 @@
 //!    range (dex-retargeting's first guess) and the low-pass filter forgets its state.
 //! 2. Per frame, [`HandRetargeter::retarget`]: solve from `x_prev` clipped to the joint limits
 //!    (warm start), store the solution as the next `x_prev`, and return the low-pass filtered
-//!    value `y_k = y_{k−1} + α (x_k − y_{k−1})` (`y_0 = x_0`), `α = low_pass_alpha`.
+//!    value `y_k = clip(y_{k−1} + α (x_k − y_{k−1}))` (`y_0 = clip(x_0)`), `α = low_pass_alpha`,
+//!    `clip` to the joint limits: the optimiser's box is 1e-3 wider than the limits, and a
+//!    reference past a limit is one the robot cannot follow (and trips the limit checks
+//!    downstream).
 //!
 //! The output is one value per optimised DoF in `config.dofs` order (the model's canonical
 //! order). Mimic joints take no DoF: they follow their source through the model, and the filter
@@ -590,6 +593,14 @@ impl HandRetargeter {
         } else {
             self.filtered.copy_from_slice(x);
             self.filter_started = true;
+        }
+        for ((y, &lo), &hi) in self
+            .filtered
+            .iter_mut()
+            .zip(&self.limit_lower)
+            .zip(&self.limit_upper)
+        {
+            *y = y.clamp(lo, hi);
         }
         Ok(&self.filtered)
     }
