@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use signbot::cerebral::{Cerebral, CerebralError, Responder, Speaker, Utterance};
+use signbot::cerebral::{Cerebral, CerebralError, Speaker, Utterance};
 use signbot::control::episode::{EpisodeConfig, EpisodeRunner};
 use signbot::control::{DecoupledController, ReferenceSampler};
 use signbot::motion::io::{read_motion, write_clip, write_reference, NativeFormat};
@@ -13,9 +13,7 @@ use signbot::plugin::Plugin;
 use signbot::sim::WorldSpec;
 use signbot_cerebral::generate::pose_dictionary::PoseDictionary;
 use signbot_cerebral::lexicon::Lexicon;
-use signbot_cerebral::responder::{
-    ChatCompletionsResponder, ChatConfig, Vocabulary, MAX_SIGNED_REPLY_WORDS,
-};
+use signbot_cerebral::responder::{ChatCompletionsResponder, ChatConfig, Vocabulary};
 
 use crate::{backends, embodiment_cmd, files, run_cmd};
 
@@ -66,60 +64,24 @@ pub(crate) struct ChatArgs {
     pub(crate) json: bool,
 }
 
-/// Who replies: the stack's responder, or, for `--responder chat` on the built-in stack, the
-/// chat client held here (not behind `dyn Responder`), whose check of each reply says when it
-/// was cut to [`MAX_SIGNED_REPLY_WORDS`] words to be signed.
-enum Replier {
-    /// `cerebral.responder`.
-    Stack,
-    /// The chat-completions client.
-    Chat(Box<ChatCompletionsResponder>),
-}
-
-impl Replier {
-    /// The reply to `conversation`; prints a notice on stderr when the reply was cut.
-    fn respond(
-        &mut self,
-        cerebral: &mut Cerebral,
-        conversation: &[Utterance],
-    ) -> Result<String, String> {
-        let reply = match self {
-            Self::Stack => cerebral.responder.respond(conversation),
-            Self::Chat(chat) => chat.respond(conversation),
-        }
-        .map_err(|e| format!("responding: {e}"))?;
-        if let Self::Chat(chat) = self {
-            if let Some(words) = chat.last_check().and_then(|c| c.truncated_from) {
-                eprintln!(
-                    "notice: the reply had {words} words; signing the first {MAX_SIGNED_REPLY_WORDS}"
-                );
-            }
-        }
-        Ok(reply)
-    }
-}
-
-/// The cerebral stack, its description and who replies.
-fn stack(args: &ChatArgs) -> Result<(Cerebral, String, Replier), String> {
+/// The cerebral stack and its description; `--responder chat` on the built-in stack puts the
+/// chat client in as its responder.
+fn stack(args: &ChatArgs) -> Result<(Cerebral, String), String> {
     if args.cerebral.is_none() && args.responder == "chat" {
         // The built-in stack's chat client, built as the stack builds it (the lexicon's
         // vocabulary) and first, so that a bad configuration fails before the signs are
-        // synthesized; the stack gets a stand-in it never uses.
+        // synthesized.
         let vocabulary = Vocabulary::from_words(Lexicon::builtin().vocabulary());
         let chat = ChatConfig::from_env()
             .and_then(|config| ChatCompletionsResponder::new(config, vocabulary))
             .map_err(|e| CerebralError::from(e).to_string())?;
         let config = serde_json::json!({ "responder": "fixed" });
-        let cerebral =
+        let mut cerebral =
             signbot_cerebral::stack::default_cerebral(&config).map_err(|e| e.to_string())?;
-        return Ok((
-            cerebral,
-            "built-in (signbot-cerebral)".into(),
-            Replier::Chat(Box::new(chat)),
-        ));
+        cerebral.responder = Box::new(chat);
+        return Ok((cerebral, "built-in (signbot-cerebral)".into()));
     }
-    let (cerebral, source) = stack_of(args)?;
-    Ok((cerebral, source, Replier::Stack))
+    stack_of(args)
 }
 
 fn stack_of(args: &ChatArgs) -> Result<(Cerebral, String), String> {
@@ -188,7 +150,7 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
     check_outputs(args)?;
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
-    let (mut cerebral, source, mut replier) = stack(args)?;
+    let (mut cerebral, source) = stack(args)?;
     let say = |stage: &str, text: &str| {
         if !args.json {
             stdoutln!("[{stage}] {text}");
@@ -223,7 +185,13 @@ pub(crate) fn run(args: &ChatArgs, plugins: &[PathBuf]) -> Result<(), String> {
         speaker: Speaker::User,
         text: user.clone(),
     }];
-    let reply = replier.respond(&mut cerebral, &conversation)?;
+    let reply = cerebral
+        .responder
+        .respond(&conversation)
+        .map_err(|e| format!("responding: {e}"))?;
+    if let Some(notice) = cerebral.responder.last_reply_notice() {
+        eprintln!("notice: {notice}");
+    }
     say("robot (reply)", &reply);
     // 3. Signs for the reply: the generator's (SMPL-X), or real signers' recordings from a
     // dictionary folder (keypoints).

@@ -678,6 +678,13 @@ impl Responder for ChatCompletionsResponder {
     fn respond(&mut self, conversation: &[Utterance]) -> Result<String, CerebralError> {
         Ok(self.reply(conversation)?)
     }
+
+    fn last_reply_notice(&self) -> Option<String> {
+        let words = self.last_check.as_ref()?.truncated_from?;
+        Some(format!(
+            "the reply had {words} words; signing the first {MAX_SIGNED_REPLY_WORDS}"
+        ))
+    }
 }
 
 /// The system prompt for `config` and `vocabulary`.

@@ -63,6 +63,12 @@ pub trait Generator: Send + fmt::Debug {
 pub trait Responder: Send + fmt::Debug {
     /// The reply to the conversation so far (its last turn is the user's).
     fn respond(&mut self, conversation: &[Utterance]) -> Result<String, CerebralError>;
+
+    /// What a person should know about the last reply that its text does not say (e.g. that it
+    /// was cut to the length a robot signs), or `None`. The default has nothing to say.
+    fn last_reply_notice(&self) -> Option<String> {
+        None
+    }
 }
 
 /// Sign motion → text.
