@@ -320,8 +320,20 @@ fn exit_code(result: Result<(), String>) -> ExitCode {
     }
 }
 
+/// candle's CPU kernels run on a pool of `CANDLE_NUM_THREADS` threads (default: one per core)
+/// that spin while they wait; beside the environments' own threads on a loaded 2-core machine
+/// they made whole PPO iterations 2.6–3.5× slower (issue 22: `env_vs_physics`, 8 envs, load 6:
+/// 140–194 against 54–55 env steps/s). Training gets one candle thread unless the user sets it.
+fn default_candle_threads(command: &Command) {
+    if matches!(command, Command::Train(_)) && std::env::var_os("CANDLE_NUM_THREADS").is_none() {
+        // Before any thread of this process exists: nothing reads the environment concurrently.
+        std::env::set_var("CANDLE_NUM_THREADS", "1");
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    default_candle_threads(&cli.command);
     let plugins = &cli.plugins;
     exit_code(match &cli.command {
         Command::Model(args) => model_info::run(args),
