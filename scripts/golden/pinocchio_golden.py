@@ -396,14 +396,39 @@ def gen_humanoid(name):
 # ----------------------------------------------------------------------------
 
 
-def kinematics_only_xml(path):
+def ignored_mimics(root):
+    """The <mimic> tags that couple nothing (on a fixed joint, or of a joint that is not a moving
+    joint of the file): signbot's lenient loading ignores them (Repair::IgnoredMimic) and keeps
+    the joint independent, as pinocchio, which ignores every mimic, has it."""
+    moving = {j.get("name") for j in root.findall("joint") if j.get("type") != "fixed"}
+    out = set()
+    for j in root.findall("joint"):
+        mim = j.find("mimic")
+        if mim is not None and (j.get("type") == "fixed" or mim.get("joint") not in moving):
+            out.add(j.get("name"))
+    return out
+
+
+def kinematics_only_xml(path, lenient=False):
     """The URDF without <visual>/<collision>: pinocchio needs only the kinematic tree and the
-    inertials, and urdfdom rejects geometry extensions such as <capsule> that we use."""
+    inertials, and urdfdom rejects geometry extensions such as <capsule> that we use.
+
+    With `lenient` (the fixtures of signbot's lenient loading), what urdfdom refuses and signbot
+    repairs is made acceptable to urdfdom without changing the dynamics: a revolute or prismatic
+    joint without <limit> gets one (limits enter none of the golden values), and a mimic that
+    couples nothing is removed (pinocchio would ignore it anyway)."""
     root = ET.parse(path).getroot()
     for link in root.findall("link"):
         for tag in ("visual", "collision"):
             for el in link.findall(tag):
                 link.remove(el)
+    if lenient:
+        ignored = ignored_mimics(root)
+        for j in root.findall("joint"):
+            if j.get("type") in ("revolute", "prismatic") and j.find("limit") is None:
+                ET.SubElement(j, "limit", lower="-3", upper="3", effort="1", velocity="1")
+            if j.get("name") in ignored:
+                j.remove(j.find("mimic"))
     return ET.tostring(root, encoding="unicode")
 
 
@@ -419,17 +444,27 @@ EMBODIMENTS = [
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
+# The fixtures of signbot's lenient loading (issue 20): URDFs that pinocchio loads and strict
+# signbot refuses; the Rust test loads them leniently ("lenient": true in their JSON).
+LENIENT = [
+    ("lenient_leg", "sdk/core/tests/fixtures/lenient/lenient_leg.urdf", True),
+    ("lenient_arm", "sdk/core/tests/fixtures/lenient/lenient_arm.urdf", False),
+]
+LENIENT_NAMES = {name for name, _, _ in LENIENT}
+
+
 def embodiment_extras():
-    return [(name, os.path.join(REPO_ROOT, rel), floating) for name, rel, floating in EMBODIMENTS]
+    return [(name, os.path.join(REPO_ROOT, rel), floating) for name, rel, floating in EMBODIMENTS + LENIENT]
 
 
-def parse_urdf(path):
+def parse_urdf(path, lenient=False):
     root = ET.parse(path).getroot()
     links = [l.get("name") for l in root.findall("link")]
     joints = {}
+    ignored = ignored_mimics(root) if lenient else set()
     for j in root.findall("joint"):
         lim = j.find("limit")
-        mim = j.find("mimic")
+        mim = None if j.get("name") in ignored else j.find("mimic")
         joints[j.get("name")] = {
             "type": j.get("type"),
             "parent": j.find("parent").get("link"),
@@ -448,15 +483,15 @@ def parse_urdf(path):
 
 
 class Reduced:
-    def __init__(self, path, floating):
+    def __init__(self, path, floating, lenient=False):
         self.path = path
         self.floating = floating
-        xml = kinematics_only_xml(path)
+        xml = kinematics_only_xml(path, lenient)
         self.model = (pin.buildModelFromXML(xml, pin.JointModelFreeFlyer()) if floating
                       else pin.buildModelFromXML(xml))
         self.data = self.model.createData()
         m = self.model
-        link_names, ujoints = parse_urdf(path)
+        link_names, ujoints = parse_urdf(path, lenient)
         self.links_urdf, self.ujoints = link_names, ujoints
         self.child_joint = {j["child"]: n for n, j in ujoints.items()}
         first = 2 if floating else 1
@@ -763,11 +798,14 @@ def generate(write_dir, ref_dir, extras, log=print):
     if not need <= coverage:
         raise SystemExit("joint type coverage incomplete: missing %s" % sorted(need - coverage))
     for name, path, floating in extras:
-        red = Reduced(path, floating)
+        lenient = name in LENIENT_NAMES
+        red = Reduced(path, floating, lenient)
         rng = random.Random(seed_of(name))
         samples = draw_samples(red, rng)
         rel = os.path.relpath(os.path.abspath(path), os.path.abspath(ref_dir)).replace(os.sep, "/")
         golden = compute_golden(name, red, rel, samples, rng)
+        if lenient:
+            golden["lenient"] = True
         with open(os.path.join(gdir, name + ".json"), "w", encoding="utf-8", newline="\n") as f:
             f.write(dump_json(golden) + "\n")
         log("  %-22s nq=%-3d nv=%-3d (extra, %s) cond(M)max=%.3g" % (name, red.nq, red.nv, rel, max_cond(red, samples)))

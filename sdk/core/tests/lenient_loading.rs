@@ -2,8 +2,10 @@
 //! centre of mass and dynamics, and a [`Repair`] for each thing it did; strict loading refuses
 //! the same files as before (those refusals are tested in `model_errors.rs`).
 //!
-//! One test per repair, each on a small inline URDF, then one against pinocchio on
-//! `fixtures/lenient/lenient_leg.urdf`, which has them all.
+//! One test per repair, each on a small inline URDF, then the repairs reported on the two
+//! fixtures `fixtures/lenient/lenient_{leg,arm}.urdf`, which have them all but the massless leaf;
+//! their mass, centre of mass, kinematics and dynamics are pinocchio's golden values
+//! (`scripts/golden/pinocchio_golden.py`, checked in `tests/pinocchio_golden.rs`).
 
 use signbot_core::dynamics;
 use signbot_core::kinematics;
@@ -497,20 +499,11 @@ fn empty_texture_is_dropped_with_its_position() {
     );
 }
 
-// All of them, against pinocchio ---------------------------------------------------------------
+// All of them (their kinematics and dynamics against pinocchio: tests/pinocchio_golden.rs, which
+// loads the fixtures marked "lenient" leniently) --------------------------------------------------
 
 fn fixture() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lenient/lenient_leg.urdf")
-}
-
-fn close(what: &str, ours: &[f64], pinocchio: &[f64], tolerance: f64) {
-    assert_eq!(ours.len(), pinocchio.len(), "{what}");
-    for (i, (o, p)) in ours.iter().zip(pinocchio).enumerate() {
-        assert!(
-            (o - p).abs() <= tolerance * p.abs().max(1.0),
-            "{what}[{i}]: ours {o}, pinocchio {p}"
-        );
-    }
 }
 
 #[test]
@@ -549,115 +542,35 @@ fn lenient_leg_reports_every_repair_and_strict_refuses_it() {
 }
 
 #[test]
-fn lenient_leg_matches_pinocchio() {
-    // The numbers are pinocchio 4.1's (target/pyenv/bin/python), with a <limit> added to
-    // hip_roll since urdfdom refuses a revolute joint without one (limits do not enter these):
-    //   xml = open("sdk/core/tests/fixtures/lenient/lenient_leg.urdf").read().replace(
-    //       '<axis xyz="1 0 0"/>',
-    //       '<axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>')
-    //   m = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer()); d = m.createData()
-    //   q = pin.neutral(m); q[0:3] = [0.1, -0.2, 0.7]
-    //   q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3)).coeffs()
-    //   q[7:] = [0.3, -0.4, 0.5, 0.9]   # hip_yaw, hip_roll, hip_pitch, knee
-    //   pin.computeTotalMass(m), pin.centerOfMass(m, d, q), pin.computeGeneralizedGravity(m, d, q),
-    //   pin.aba(m, d, q, v, tau), d.oMf[m.getFrameId(name)].translation (after
-    //   pin.framesForwardKinematics)
-    // Pinocchio's joint order is ours (one chain).
-    let (model, _) =
-        RobotModel::from_urdf_file_with(fixture(), BaseJoint::Floating, LoadOptions::default())
-            .unwrap();
+fn lenient_arm_reports_every_repair_and_strict_refuses_it() {
+    // The second fixture of the pinocchio golden set (tests/pinocchio_golden.rs compares its
+    // kinematics and dynamics): the repair classes the leg does not have.
+    let path = fixture().with_file_name("lenient_arm.urdf");
+    let (_, repairs) =
+        RobotModel::from_urdf_file_with(&path, BaseJoint::Fixed, LoadOptions::default()).unwrap();
+    let kinds: Vec<&str> = repairs
+        .iter()
+        .map(|r| match r {
+            Repair::IndefiniteInertia { link, .. } if link == "forearm" => "indefinite",
+            Repair::IgnoredMimic { joint, .. } if joint == "wrist" => "mimic of nothing",
+            Repair::IgnoredMimic { joint, .. } if joint == "finger_pad_joint" => "mimic on fixed",
+            Repair::AssumedLimits { joint, .. } if joint == "shoulder_roll" => "limits",
+            Repair::MasslessBody { link, .. } if link == "shoulder_pitch_link" => "massless",
+            _ => "other",
+        })
+        .collect();
     assert_eq!(
-        model.dof_names().collect::<Vec<_>>(),
-        ["hip_yaw", "hip_roll", "hip_pitch", "knee"]
-    );
-    assert!((model.total_mass() - 5.6).abs() < 1e-12);
-    let q = [
-        0.1,
-        -0.2,
-        0.7,
-        0.06407134770607116,
-        -0.09115754934299071,
-        0.1534393020242226,
-        0.981856172866081,
-        0.3,
-        -0.4,
-        0.5,
-        0.9,
-    ];
-    let mut data = model.data();
-    let com = kinematics::center_of_mass(&model, &mut data, &q).unwrap();
-    close(
-        "com",
-        com.as_slice(),
-        &[
-            0.06485217050148266,
-            -0.21723540492796095,
-            0.5878623443067084,
+        kinds,
+        [
+            "indefinite",
+            "mimic of nothing",
+            "mimic on fixed",
+            "limits",
+            "massless"
         ],
-        1e-12,
+        "{repairs:#?}"
     );
-    let g = dynamics::gravity_torques(&model, &mut data, &q).unwrap();
-    close(
-        "gravity",
-        g.as_slice(),
-        &[
-            10.914098356557483,
-            5.3751247481185995,
-            53.571957095158965,
-            -0.3272838434912035,
-            2.1204627297653484,
-            -0.1460791067227379,
-            0.2305063782273331,
-            -1.526029346714049,
-            2.7976415189263073,
-            1.4628055959371604,
-        ],
-        1e-10,
-    );
-    let v = [0.1, 0.2, -0.1, 0.3, -0.2, 0.1, 0.5, -0.3, 0.2, 0.4];
-    let tau = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, -0.5, 0.3, 0.2];
-    let a = dynamics::aba(&model, &mut data, &q, &v, &tau).unwrap();
-    // The base has (almost) no inertia about z, so the accelerations are large and less well
-    // conditioned than the rest: a looser tolerance.
-    close(
-        "aba",
-        a.as_slice(),
-        &[
-            -6.224848414058928,
-            1.3838769606393297,
-            -12.20887340898193,
-            -5.278647698479975,
-            10.329073496767995,
-            -326.7860480771299,
-            342.8268123719178,
-            23.459081827656462,
-            84.63266965656018,
-            -123.20437508869098,
-        ],
-        1e-8,
-    );
-    kinematics::forward_kinematics(&model, &mut data, &q).unwrap();
-    for (frame, expected) in [
-        (
-            "camera_optical_frame",
-            [
-                0.18566208239302104,
-                -0.17872665213689665,
-                0.7686254494395969,
-            ],
-        ),
-        (
-            "foot_contact",
-            [0.0652446619701083, -0.24314432244948198, 0.3875771799243986],
-        ),
-        (
-            "imu_link",
-            [0.09203274603460111, -0.2076895998994482, 0.7487585163600907],
-        ),
-    ] {
-        let pose = kinematics::link_pose(&model, &data, model.link_id(frame).unwrap());
-        close(frame, pose.translation.as_slice(), &expected, 1e-12);
-    }
+    assert!(RobotModel::from_urdf_file(&path, BaseJoint::Fixed).is_err());
 }
 
 #[test]

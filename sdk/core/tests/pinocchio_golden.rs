@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use signbot_core::dynamics;
 use signbot_core::kinematics::{self, ReferenceFrame};
-use signbot_core::model::{BaseJoint, JointKind, RobotModel};
+use signbot_core::model::{BaseJoint, JointKind, LoadOptions, RobotModel};
 
 /// |ours − pinocchio| ≤ TOLERANCE · max(1, |pinocchio|).
 const TOLERANCE: f64 = 1e-9;
@@ -26,6 +26,10 @@ struct Golden {
     joint_names: Vec<String>,
     total_mass: f64,
     samples: Vec<Sample>,
+    /// A fixture of lenient loading (`tests/fixtures/lenient/`): strict loading refuses it, and
+    /// it is loaded with [`LoadOptions::default`], repairs and all (issue 20).
+    #[serde(default)]
+    lenient: bool,
 }
 
 #[derive(Deserialize)]
@@ -79,8 +83,18 @@ fn load(path: &Path) -> (Golden, RobotModel) {
     } else {
         BaseJoint::Fixed
     };
-    let model = RobotModel::from_urdf_file(fixtures_dir().join(&golden.urdf), base)
-        .unwrap_or_else(|e| panic!("{}: {e}", golden.model));
+    let path = fixtures_dir().join(&golden.urdf);
+    let model = if golden.lenient {
+        assert!(
+            RobotModel::from_urdf_file(&path, base).is_err(),
+            "{}: a lenient fixture that strict loading accepts tests no repair",
+            golden.model
+        );
+        RobotModel::from_urdf_file_with(&path, base, LoadOptions::default()).map(|(m, _)| m)
+    } else {
+        RobotModel::from_urdf_file(&path, base)
+    }
+    .unwrap_or_else(|e| panic!("{}: {e}", golden.model));
     (golden, model)
 }
 
@@ -263,13 +277,16 @@ fn kinematics_and_dynamics_match_pinocchio() {
         "expected the random trees and the humanoid, found {} fixtures",
         files.len()
     );
-    // Each of the project's robots is in the set (scripts/golden/pinocchio_golden.py EMBODIMENTS).
+    // Each of the project's robots is in the set (scripts/golden/pinocchio_golden.py EMBODIMENTS),
+    // and the lenient-loading fixtures (LENIENT).
     for robot in [
         "h1",
         "w1",
         "linker_hand",
         "linker_hand_left",
         "linker_hand_l20",
+        "lenient_leg",
+        "lenient_arm",
     ] {
         assert!(
             files
