@@ -3,7 +3,8 @@
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
-use signbot::embodiment::{manifest_skeleton, EmbodimentSpec, EmbodimentSummary};
+use signbot::embodiment::infer_manifest::{guesses, infer_manifest, Guess};
+use signbot::embodiment::{EmbodimentSpec, EmbodimentSummary};
 use signbot::model::{BaseJoint, LoadOptions, RobotModel};
 use signbot::sim::WorldSpec;
 
@@ -39,9 +40,10 @@ pub(crate) enum EmbodimentCommand {
     Check(CheckArgs),
     /// Start a manifest for your robot from its URDF.
     ///
-    /// Writes `<name>.toml` with joint groups guessed from the joint names and TODOs for what
-    /// only you know (gains, default pose, keypoints); fill them in, then run
-    /// `signbot embodiment check` on it.
+    /// Writes `<name>.toml` with everything inferred from the kinematic tree that can be: joint
+    /// groups, keypoints, feet, a default pose, PD gains and hand retargeting, each marked
+    /// `# guessed:`; what cannot be inferred is a TODO. Then `signbot embodiment check` lists the
+    /// guesses, and `signbot run` signs with it (the arms by keypoint IK, no map needed).
     #[command(after_help = EMBODIMENT_NEW_EXAMPLES)]
     New(NewArgs),
 }
@@ -197,9 +199,12 @@ fn check(plugins: &[PathBuf], args: &CheckArgs) -> Result<(), String> {
     for change in &resolved.mass_changes {
         eprintln!("warning: mass policy: {change}");
     }
+    let guessed = manifest_guesses(&args.embodiment);
+    warn_guesses(&guessed);
     let s = spec.summary();
     if args.json {
         let mut json = summary_json(&spec, &s);
+        json["guesses"] = guessed.iter().map(ToString::to_string).collect();
         json["repairs"] = spec.repairs().iter().map(ToString::to_string).collect();
         json["mass_changes"] = resolved
             .mass_changes
@@ -211,6 +216,39 @@ fn check(plugins: &[PathBuf], args: &CheckArgs) -> Result<(), String> {
         stdout!("{}", summary_table(&spec, &s));
     }
     Ok(())
+}
+
+/// The `# guessed:` items of a manifest file (none for a built-in name or an unreadable file:
+/// the manifest itself was read and checked by [`load`]).
+fn manifest_guesses(target: &str) -> Vec<Guess> {
+    let path = Path::new(target);
+    if !path.is_file() {
+        return Vec::new();
+    }
+    signbot::limits::read_to_string_bounded(path, signbot::limits::MAX_TEXT_BYTES)
+        .map(|text| guesses(&text))
+        .unwrap_or_default()
+}
+
+/// One warning per guess, the PD gains (one per DoF) counted on one line.
+fn warn_guesses(guessed: &[Guess]) {
+    let gains = guessed.iter().filter(|g| g.table == "pd").count();
+    for g in guessed.iter().filter(|g| g.table != "pd") {
+        eprintln!("warning: guessed: {g}");
+    }
+    if gains > 0 {
+        eprintln!(
+            "warning: guessed: [pd] {gains} stiffnesses from each joint's reflected inertia \
+             (sdk/core/src/embodiment/infer_gains.rs)"
+        );
+    }
+    if !guessed.is_empty() {
+        eprintln!(
+            "warning: {} item(s) of the manifest were inferred by `signbot embodiment new`; \
+             review them, and delete a `# guessed:` comment once checked",
+            guessed.len()
+        );
+    }
 }
 
 fn pretty(value: &serde_json::Value) -> String {
@@ -355,12 +393,20 @@ fn new(args: &NewArgs) -> Result<(), String> {
         ));
     }
     let rel = relative_path(out_dir, urdf)?;
-    let text = manifest_skeleton(&model, &name, &rel.to_string_lossy());
+    let text = infer_manifest(&model, &name, &rel.to_string_lossy());
     crate::files::write_atomically(&target, &text)?;
-    let next = format!(
-        "fill in its TODOs and run `signbot embodiment check {}`",
-        target.display()
-    );
+    let todos = text.matches("TODO").count();
+    let next = if todos == 0 {
+        format!(
+            "review the guesses with `signbot embodiment check {}`",
+            target.display()
+        )
+    } else {
+        format!(
+            "fill in its {todos} TODO(s) and run `signbot embodiment check {}`",
+            target.display()
+        )
+    };
     if args.json {
         stdoutln!(
             "{}",
@@ -370,7 +416,8 @@ fn new(args: &NewArgs) -> Result<(), String> {
                 "urdf": rel.to_string_lossy(),
                 "dof": model.dof(),
                 "floating_base": model.is_floating(),
-                "todos": text.matches("TODO").count(),
+                "todos": todos,
+                "guesses": guesses(&text).len(),
                 "next": next,
             }))
         );

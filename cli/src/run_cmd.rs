@@ -18,7 +18,7 @@ use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::{HumanMotion, RobotReference, SmplxClip};
 use signbot::retarget::body::BodyRetargetOptions;
 use signbot::retarget::keypoints::{retarget_keypoints, KeypointRetargetOptions};
-use signbot::retarget::{retarget_clip, retarget_clip_full};
+use signbot::retarget::{position, retarget_clip, retarget_clip_full};
 use signbot::sim::WorldSpec;
 use signbot_ppo::lower_body::{
     find_policy, has_lower_body, policy_search_path, LOWER_BODY_FILE, POLICY_PATH_ENV,
@@ -50,8 +50,12 @@ pub(crate) struct RunArgs {
     #[command(flatten)]
     pub(crate) backend: crate::BackendArg,
     /// A robot reference (from `signbot retarget`) or a human SMPL-X clip (retargeted first).
-    #[arg(long, value_name = "PATH")]
-    pub(crate) motion: PathBuf,
+    #[arg(long, value_name = "PATH", required_unless_present = "text")]
+    pub(crate) motion: Option<PathBuf>,
+    /// Text to sign instead of --motion: the built-in lexicon's generator makes the clip (as
+    /// `signbot chat` does for its reply), which is then retargeted.
+    #[arg(long, conflicts_with = "motion")]
+    pub(crate) text: Option<String>,
     #[command(flatten)]
     pub(crate) smplx_model: SmplxModelArg,
     /// Lower-body controller (default: by embodiment — ppo for legged robots with a shipped
@@ -139,6 +143,23 @@ pub(crate) fn load_motion(
     check_reference_values(&reference)
         .map_err(|e| format!("retargeting {}: {e}", motion.display()))?;
     Ok((reference, Some(human)))
+}
+
+/// `--text`: the built-in lexicon's generator signs the text (an SMPL-X clip), retargeted with
+/// the defaults ([`retarget_motion`]).
+fn sign_text(spec: &EmbodimentSpec, text: &str) -> Result<(RobotReference, HumanMotion), String> {
+    let config = serde_json::json!({ "responder": "fixed" });
+    let mut cerebral =
+        signbot_cerebral::stack::default_cerebral(&config).map_err(|e| e.to_string())?;
+    let clip = cerebral
+        .generator
+        .generate(text)
+        .map_err(|e| format!("signing {text:?}: {e}"))?;
+    let human = HumanMotion::Smplx(clip);
+    let reference =
+        retarget_motion(spec, &human).map_err(|e| format!("retargeting {text:?}: {e}"))?;
+    check_reference_values(&reference).map_err(|e| format!("retargeting {text:?}: {e}"))?;
+    Ok((reference, human))
 }
 
 /// Bound on a reference's joint positions \[rad or m\]: a revolute joint's range is a few
@@ -255,6 +276,18 @@ pub(crate) fn retarget_motion(
 ) -> Result<RobotReference, String> {
     match motion {
         HumanMotion::Smplx(clip) => retarget_clip(spec, clip).map_err(|e| e.to_string()),
+        // No body map (an embodiment inferred by `embodiment new`): IK on the arm keypoints.
+        HumanMotion::Keypoints(keypoints)
+            if spec.body_retarget().is_none() && position::can_retarget(spec) =>
+        {
+            position::retarget_keypoint_positions(
+                spec,
+                keypoints,
+                &position::PositionRetargetOptions::default(),
+            )
+            .map(|(reference, _report)| reference)
+            .map_err(|e| e.to_string())
+        }
         HumanMotion::Keypoints(keypoints) => {
             retarget_keypoints(spec, keypoints, &KeypointRetargetOptions::default())
                 .map(|(reference, _report)| reference)
@@ -324,7 +357,17 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     let backend = backends::resolve(&args.backend.name, plugins)?;
     let model = args.smplx_model.load()?;
-    let (reference, human) = load_motion(&spec, &args.motion, model.as_ref())?;
+    let (reference, human, motion_name) = match (&args.motion, &args.text) {
+        (Some(motion), _) => {
+            let (reference, human) = load_motion(&spec, motion, model.as_ref())?;
+            (reference, human, motion.display().to_string())
+        }
+        (None, Some(text)) => {
+            let (reference, human) = sign_text(&spec, text)?;
+            (reference, Some(human), format!("--text {text:?}"))
+        }
+        (None, None) => return Err("give --motion PATH or --text TEXT".into()),
+    };
     let retargeted = human.is_some();
     // The signer beside the robot on the episode page, from the episode's start on.
     let human = match human {
@@ -335,7 +378,7 @@ pub(crate) fn run(args: &RunArgs, plugins: &[PathBuf]) -> Result<(), String> {
         _ => None,
     };
     let sampler = ReferenceSampler::for_embodiment(reference, &spec)
-        .map_err(|e| format!("{}: {e}", args.motion.display()))?;
+        .map_err(|e| format!("{motion_name}: {e}"))?;
     let lower = trained_or_chosen_lower_body(
         args.lower,
         &spec,
@@ -388,7 +431,8 @@ const RUN_FILES: [&str; 5] = [
 
 /// Checks `--out` before the episode: a bad one fails now, not after the simulation.
 fn check_outputs(args: &RunArgs) -> Result<(), String> {
-    let mut inputs = vec![args.motion.as_path(), Path::new(&args.embodiment)];
+    let mut inputs = vec![Path::new(&args.embodiment)];
+    inputs.extend(args.motion.as_deref());
     inputs.extend(args.smplx_model.path.as_deref());
     inputs.extend(args.policy.given());
     inputs.extend(args.policy_layout.as_deref());
@@ -565,11 +609,20 @@ fn searched_for_policies() -> String {
     )
 }
 
+/// Whether an embodiment has no joint-by-joint body map but arms to retarget by keypoints, as
+/// `embodiment new` writes them.
+fn inferred(spec: &EmbodimentSpec) -> bool {
+    spec.body_retarget().is_none() && position::can_retarget(spec)
+}
+
 /// The lower body an embodiment runs with by default: its trained policy (legged, when one was
-/// found), MPC (wheeled), PD stand (fixed base, or legged without a policy).
+/// found), MPC (wheeled), the model-based ankle balance (legged without a policy and without a
+/// body map: an embodiment inferred by `embodiment new`, which no policy was trained for), PD
+/// stand (fixed base, or a mapped legged robot without a policy, as before).
 fn default_lower(spec: &EmbodimentSpec, policy: Option<&Path>) -> LowerChoice {
     match spec.lower_body() {
         LowerBodyKind::Legged if policy.is_some() => LowerChoice::Ppo,
+        LowerBodyKind::Legged if inferred(spec) => LowerChoice::AnkleBalance,
         LowerBodyKind::Wheeled => LowerChoice::Mpc,
         _ => LowerChoice::PdStand,
     }
@@ -583,9 +636,23 @@ pub(crate) fn lower_body(
     spec: &EmbodimentSpec,
     policy: Option<&Path>,
 ) -> Result<Box<dyn LowerBodyController>, String> {
-    let policy = policy_dir(policy, spec)?;
+    // A policy found by name is trained for a mapped robot of that name (its stance, gains and
+    // layout), not for one inferred from the URDF alone: an inferred embodiment takes a policy
+    // only when one is given.
+    let policy = if policy.is_none() && inferred(spec) {
+        None
+    } else {
+        policy_dir(policy, spec)?
+    };
     let choice = choice.unwrap_or_else(|| {
         let choice = default_lower(spec, policy.as_deref());
+        if choice == LowerChoice::AnkleBalance {
+            eprintln!(
+                "notice: no trained policy for '{}'; it stands on the model-based ankle balance \
+                 (--lower ankle-balance). Give --policy DIR to balance it with a policy",
+                spec.name()
+            );
+        }
         if choice == LowerChoice::PdStand && spec.lower_body() == LowerBodyKind::Legged {
             eprintln!(
                 "notice: no trained policy for '{}' ({}); its legs are held by the PD stand \

@@ -46,7 +46,9 @@ fn embodiment_new_reports_the_manifest_as_json() {
     assert_eq!(report["manifest"], manifest.display().to_string());
     assert_eq!(report["floating_base"], true);
     assert!(report["dof"].as_u64().unwrap() > 0);
-    assert!(report["todos"].as_u64().unwrap() > 0);
+    // Everything of this humanoid is inferred (issue 20): no TODO left, the guesses counted.
+    assert_eq!(report["todos"], 0);
+    assert!(report["guesses"].as_u64().unwrap() > 0);
     assert!(report["next"]
         .as_str()
         .unwrap()

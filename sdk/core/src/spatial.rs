@@ -447,7 +447,13 @@ impl Inertia {
     pub fn combine(&self, other: &Inertia) -> Inertia {
         let mass = self.mass + other.mass;
         if mass <= 0.0 {
-            return Inertia::zero();
+            // Massless parts: their rotational inertias add (no parallel-axis term moves them).
+            // A mass policy's bounded inertia on a massless link is one (`set_body_inertia`).
+            return Inertia {
+                mass: 0.0,
+                com: Vector3::zeros(),
+                rotational: self.rotational + other.rotational,
+            };
         }
         let com = (self.com * self.mass + other.com * other.mass) / mass;
         let shift = |i: &Inertia| {

@@ -1,11 +1,13 @@
 //! Retargeting human sign motion to a robot: the body by the dual T-pose method with an IK
-//! refinement (paper §IV-A), the hands by the AnyTeleop vector method.
+//! refinement (paper §IV-A), the hands by the AnyTeleop vector method; an embodiment without a
+//! body map by IK on its arm keypoints ([`position`]).
 
 #![warn(missing_docs)]
 
 pub mod body;
 pub mod hand;
 pub mod keypoints;
+pub mod position;
 
 pub use keypoints::retarget_keypoints;
 
@@ -51,6 +53,24 @@ pub fn retarget_clip_full(
     hands: bool,
 ) -> Result<(RobotReference, BodyRetargetReport), BodyRetargetError> {
     let want_hands = hands && !spec.hand_retarget().is_empty();
+    // No joint-by-joint map (an embodiment inferred from its URDF): the arm keypoints by IK.
+    if spec.body_retarget().is_none() && position::can_retarget(spec) {
+        let options = position::PositionRetargetOptions {
+            hands: want_hands,
+            ..position::PositionRetargetOptions::default()
+        };
+        return position::retarget_clip_positions(spec, skeleton, clip, &options)
+            .map(|(reference, report)| {
+                let report = BodyRetargetReport {
+                    frames: report.frames,
+                    ..BodyRetargetReport::default()
+                };
+                (reference, report)
+            })
+            .map_err(|source| BodyRetargetError::Position {
+                source: Box::new(source),
+            });
+    }
     if !want_hands {
         return body::retarget_clip_with_hands(spec, skeleton, clip, options, None);
     }

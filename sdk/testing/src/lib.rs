@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod canned_http;
+pub mod humanoids;
 pub mod meshes;
 pub mod plugins;
 

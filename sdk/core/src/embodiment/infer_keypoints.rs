@@ -155,7 +155,7 @@ pub fn infer_keypoints(
 }
 
 /// The deepest link that is `links` or an ancestor of every one of them.
-fn common_ancestor(model: &RobotModel, links: &[usize]) -> usize {
+pub(super) fn common_ancestor(model: &RobotModel, links: &[usize]) -> usize {
     let path = |mut l: usize| {
         let mut up = vec![l];
         while let Some(j) = model.links()[l].parent_joint {

@@ -25,8 +25,11 @@
 //! ```
 
 mod error;
+pub mod infer_chains;
 pub mod infer_gains;
 pub mod infer_keypoints;
+pub mod infer_manifest;
+pub mod infer_pose;
 mod manifest;
 mod resolve;
 pub mod signer;

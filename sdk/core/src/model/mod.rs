@@ -382,11 +382,42 @@ impl RobotModel {
     }
 
     /// Replaces a body's combined inertia (in the body frame): what a simulation's
-    /// [`MassPolicy`](crate::sim::MassPolicy) fixes. The links keep their URDF inertials.
+    /// [`MassPolicy`](crate::sim::MassPolicy) fixes. The body's own link takes the difference,
+    /// so that its links' inertials still sum to the body's: backends that build their bodies
+    /// from the links (cut at other places, scaled per link by domain randomization) see the
+    /// fixed inertia too. The other links keep their URDF inertials.
     ///
     /// # Panics
     /// If `body` is out of range.
     pub fn set_body_inertia(&mut self, body: usize, inertia: Inertia) {
+        let own = self.bodies[body].link;
+        // Spatial inertias about the body origin add linearly in (mass, first moment, rotational
+        // inertia about the origin): the own link's share is the new total less the others'.
+        let about_origin = |i: &Inertia| {
+            let s = crate::spatial::skew(&i.com);
+            (i.mass, i.com * i.mass, i.rotational - s * s * i.mass)
+        };
+        let (mut mass, mut moment, mut rotational) = about_origin(&inertia);
+        for (l, link) in self.links.iter().enumerate() {
+            if link.body == body && l != own {
+                let part = link.placement.act_inertia(&link.inertial.in_link_frame());
+                let (m, h, r) = about_origin(&part);
+                mass -= m;
+                moment -= h;
+                rotational -= r;
+            }
+        }
+        let com = if mass > 0.0 {
+            moment / mass
+        } else {
+            Vector3::zeros()
+        };
+        let s = crate::spatial::skew(&com);
+        self.links[own].inertial = Inertial {
+            mass: mass.max(0.0),
+            origin: Se3::from_translation(com),
+            inertia: rotational + s * s * mass.max(0.0),
+        };
         self.bodies[body].inertia = inertia;
     }
 

@@ -385,6 +385,49 @@ mod tests {
         assert_eq!(m.bodies()[1].inertia.mass, 1.0);
     }
 
+    /// The regression this guards: the backends build their bodies from the links' inertials
+    /// (`DynamicsParams::body_inertias`), so a fix that reached only the body was lost and a
+    /// robot the policy had fixed was refused at `run` though `check` passed.
+    #[test]
+    fn a_fixed_body_reaches_the_links_it_is_built_from() {
+        // The arm is massless with a sensor fixed to it that is a point mass: the body is a point
+        // mass (singular), and the policy's fix must land on the arm's own link and leave the
+        // sensor's inertial as it is.
+        let urdf = arm("", "").replace(
+            "</robot>",
+            r#"<joint name="sensor_mount" type="fixed"><parent link="arm"/><child link="sensor"/>
+              <origin xyz="0.05 0 -0.1" rpy="0.3 0 0"/></joint>
+            <link name="sensor"><inertial><origin xyz="0.01 0 0"/><mass value="0.2"/>
+              <inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>
+            </robot>"#,
+        );
+        let mut m = model(&urdf);
+        let sensor = m.link_id("sensor").unwrap();
+        let sensor_before = m.links()[sensor].inertial;
+        let policy = MassPolicy {
+            bound_mass: Some(0.05),
+            bound_inertia: Some(1e-4),
+            ..MassPolicy::default()
+        };
+        assert!(!policy.apply(&mut m).unwrap().is_empty());
+        let body = m.bodies()[1].inertia;
+        assert!(body.mass >= 0.05 && defect(&body).is_none());
+        let links = (0..m.links().len())
+            .filter(|&l| m.links()[l].body == 1)
+            .map(|l| {
+                let link = &m.links()[l];
+                link.placement.act_inertia(&link.inertial.in_link_frame())
+            })
+            .fold(Inertia::zero(), |a, b| a.combine(&b));
+        assert!((links.mass - body.mass).abs() < 1e-12, "{links:?} {body:?}");
+        assert!((links.com - body.com).norm() < 1e-12, "{links:?} {body:?}");
+        assert!(
+            (links.rotational - body.rotational).norm() < 1e-12,
+            "{links:?} {body:?}"
+        );
+        assert_eq!(m.links()[sensor].inertial, sensor_before);
+    }
+
     #[test]
     fn inertia_from_geometry_matches_the_solid_box() {
         let mut m = model(&arm(

@@ -246,6 +246,14 @@ pub enum BodyRetargetError {
         /// Its error.
         source: Box<dyn Error + Send + Sync>,
     },
+    /// An embodiment without a body map, retargeted by its keypoints ([`crate::position`]),
+    /// failed.
+    #[error("keypoint retargeting: {source}")]
+    Position {
+        /// Its error.
+        #[source]
+        source: Box<crate::position::PositionRetargetError>,
+    },
 }
 
 impl From<SkeletonError> for BodyRetargetError {
