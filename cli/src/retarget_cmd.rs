@@ -19,7 +19,7 @@ use signbot::motion::io::{read_motion, read_soke_dir, write_reference, NativeFor
 use signbot::motion::{HumanMotion, KeypointClip, RobotReference};
 use signbot::retarget::body::{BodyRetargetOptions, BodyRetargetReport, RootMode};
 use signbot::retarget::keypoints::{retarget_keypoints, ErrorStats, KeypointRetargetOptions};
-use signbot::retarget::retarget_clip_full;
+use signbot::retarget::{position, retarget_clip_full};
 use signbot::side::Side;
 
 use crate::embodiment_cmd;
@@ -313,23 +313,42 @@ impl Retargeting<'_> {
         out: &Path,
         format: NativeFormat,
     ) -> Result<Written, String> {
-        let mut options = KeypointRetargetOptions::default();
-        options.hands = self.want_hands;
-        options.ik = self.options.ik;
-        let (reference, report) = retarget_keypoints(self.spec, clip, &options)
-            .map_err(|e| format!("{}: {e}", motion.display()))?;
-        write_reference(out, &reference, format).map_err(|e| e.to_string())?;
         let stats = |s: Option<ErrorStats>| {
             s.map_or(Value::Null, |s| json!({ "mean": s.mean, "max": s.max }))
         };
+        // No body map (an embodiment inferred by `embodiment new`): the arms by IK on their
+        // keypoints, as `run` does (signbot_retarget::position).
+        let mapless = self.spec.body_retarget().is_none() && position::can_retarget(self.spec);
+        let (reference, hand_error, arm_error, held) = if mapless {
+            let mut options = position::PositionRetargetOptions::default();
+            options.hands = self.want_hands;
+            let (reference, report) =
+                position::retarget_keypoint_positions(self.spec, clip, &options)
+                    .map_err(|e| format!("{}: {e}", motion.display()))?;
+            (reference, report.hand_error_mm, report.arm_error_mm, None)
+        } else {
+            let mut options = KeypointRetargetOptions::default();
+            options.hands = self.want_hands;
+            options.ik = self.options.ik;
+            let (reference, report) = retarget_keypoints(self.spec, clip, &options)
+                .map_err(|e| format!("{}: {e}", motion.display()))?;
+            let held = json!({
+                "left": report.held_frames(Side::Left),
+                "right": report.held_frames(Side::Right),
+            });
+            (
+                reference,
+                report.hand_error_mm,
+                report.arm_error_mm,
+                Some(held),
+            )
+        };
+        write_reference(out, &reference, format).map_err(|e| e.to_string())?;
         let mut summary = self.summary(motion, out, format, (clip.frames(), clip.fps), &reference);
         summary["motion_kind"] = json!("keypoints");
-        summary["hand_error_mm"] = stats(report.hand_error_mm);
-        summary["arm_error_mm"] = stats(report.arm_error_mm);
-        summary["hand_frames_held"] = json!({
-            "left": report.held_frames(Side::Left),
-            "right": report.held_frames(Side::Right),
-        });
+        summary["hand_error_mm"] = stats(hand_error);
+        summary["arm_error_mm"] = stats(arm_error);
+        summary["hand_frames_held"] = held.unwrap_or(Value::Null);
         let error = |name: &str, s: Option<ErrorStats>| {
             s.map_or(String::new(), |s| {
                 format!(", {name} error {:.1} mm mean / {:.1} mm max", s.mean, s.max)
@@ -344,8 +363,8 @@ impl Retargeting<'_> {
             motion.display(),
             clip.frames(),
             clip.fps,
-            error("hand", report.hand_error_mm),
-            error("arm", report.arm_error_mm),
+            error("hand", hand_error),
+            error("arm", arm_error),
         );
         Ok(Written { summary, line })
     }

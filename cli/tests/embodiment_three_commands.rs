@@ -361,3 +361,45 @@ fn what_new_cannot_infer_is_a_check_error_naming_the_joint() {
     assert!(err.contains("j7"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `signbot retarget` of a real signer's `.pose` onto an inferred manifest moves the arms by the
+/// keypoint IK as `run` does (it went through the mapped robots' keypoint path, which has no
+/// arms to place on a map-less manifest, and only moved the hands).
+#[test]
+fn retarget_of_a_real_signer_on_an_inferred_manifest_moves_the_arms() {
+    let dir = temp_dir("retarget-pose");
+    let urdf = dir.join("h1.urdf");
+    std::fs::write(&urdf, h1_urdf()).unwrap();
+    let manifest = new_and_check(&dir, &urdf, "h1", false);
+    let real = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../sdk/motion-io/tests/fixtures/pose/real/ase_H.pose"
+    );
+    let out = dir.join("ase_H.sbm");
+    let retarget = signbot(&[
+        "retarget",
+        "--embodiment",
+        manifest.to_str().unwrap(),
+        "--motion",
+        real,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    ok(&retarget, "retarget");
+    let summary: serde_json::Value = serde_json::from_slice(&retarget.stdout).unwrap();
+    let arm = &summary["arm_error_mm"];
+    assert!(arm["mean"].as_f64().unwrap() < MEAN_ERROR_MM, "{summary}");
+    let spec = EmbodimentSpec::from_manifest_file(&manifest).unwrap();
+    let reference = signbot::motion::io::read_reference(&out).unwrap();
+    let elbow = spec
+        .model()
+        .dof_names()
+        .position(|n| n == "left_elbow_joint")
+        .unwrap();
+    let (lo, hi) = (0..reference.frames())
+        .map(|f| reference.q(f)[elbow])
+        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    assert!(hi - lo > 0.1, "the left elbow moved {} rad", hi - lo);
+    std::fs::remove_dir_all(&dir).ok();
+}
