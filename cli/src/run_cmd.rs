@@ -17,8 +17,7 @@ use signbot::motion::keypoints::KeypointClip;
 use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::{HumanMotion, RobotReference, SmplxClip};
 use signbot::retarget::body::BodyRetargetOptions;
-use signbot::retarget::keypoints::{retarget_keypoints, KeypointRetargetOptions};
-use signbot::retarget::{position, retarget_clip, retarget_clip_full};
+use signbot::retarget::{position, retarget_clip_full};
 use signbot::sim::WorldSpec;
 use signbot_ppo::lower_body::{
     find_policy, has_lower_body, policy_search_path, LOWER_BODY_FILE, POLICY_PATH_ENV,
@@ -268,32 +267,14 @@ pub(crate) fn mean_hand_advice(motion: &Path) -> String {
     )
 }
 
-/// Human motion retargeted with the defaults: an SMPL-X clip by the body and hand retargeters,
-/// a real signer's keypoints by IK on the arm keypoints and the vector method on the hands.
+/// Human motion retargeted with the defaults ([`signbot::retarget::retarget_motion`] on the
+/// built-in skeleton).
 pub(crate) fn retarget_motion(
     spec: &EmbodimentSpec,
     motion: &HumanMotion,
 ) -> Result<RobotReference, String> {
-    match motion {
-        HumanMotion::Smplx(clip) => retarget_clip(spec, clip).map_err(|e| e.to_string()),
-        // No body map (an embodiment inferred by `embodiment new`): IK on the arm keypoints.
-        HumanMotion::Keypoints(keypoints)
-            if spec.body_retarget().is_none() && position::can_retarget(spec) =>
-        {
-            position::retarget_keypoint_positions(
-                spec,
-                keypoints,
-                &position::PositionRetargetOptions::default(),
-            )
-            .map(|(reference, _report)| reference)
-            .map_err(|e| e.to_string())
-        }
-        HumanMotion::Keypoints(keypoints) => {
-            retarget_keypoints(spec, keypoints, &KeypointRetargetOptions::default())
-                .map(|(reference, _report)| reference)
-                .map_err(|e| e.to_string())
-        }
-    }
+    signbot::retarget::retarget_motion(spec, &HumanSkeleton::default(), motion)
+        .map_err(|e| e.to_string())
 }
 
 /// Checks the numeric flags before any work: the rates against [`limits::RATE_RANGE`], the

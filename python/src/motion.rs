@@ -7,10 +7,12 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use signbot::embodiment::EmbodimentSpec;
+use signbot::motion::io::SmplxModel;
 use signbot::motion::io::{self as mio, NativeFormat};
+use signbot::motion::skeleton::HumanSkeleton;
 use signbot::motion::{HumanMotion, RobotReference, SmplxClip, POSE_VALUES};
-use signbot::retarget::keypoints::{retarget_keypoints, KeypointRetargetOptions};
-use signbot::retarget::retarget_clip;
+use signbot::retarget::body::BodyRetargetOptions;
+use signbot::retarget::retarget_clip_full;
 
 use crate::embodiment::{flat, frames2, frames3, PyEmbodiment};
 use crate::errors;
@@ -84,6 +86,16 @@ impl PyMotion {
         match &self.motion {
             HumanMotion::Smplx(c) => c.text.clone(),
             HumanMotion::Keypoints(k) => k.text.clone(),
+        }
+    }
+
+    /// Whether a clip's hand poses are absolute (`True`) or relative to the SMPL-X mean hand
+    /// (`False`: retargeting its hands needs `smplx_model=`); `None` for keypoints.
+    #[getter]
+    fn flat_hand_mean(&self) -> Option<bool> {
+        match &self.motion {
+            HumanMotion::Smplx(c) => Some(c.flat_hand_mean),
+            HumanMotion::Keypoints(_) => None,
         }
     }
 
@@ -256,28 +268,81 @@ pub(crate) fn read_reference(py: Python<'_>, path: PathBuf) -> PyResult<PyRefere
     Ok(PyReference { reference })
 }
 
-/// Human motion retargeted with the defaults, as `signbot retarget` does.
-fn retarget_motion(spec: &EmbodimentSpec, motion: &HumanMotion) -> Result<RobotReference, String> {
-    match motion {
-        HumanMotion::Smplx(clip) => retarget_clip(spec, clip).map_err(|e| e.to_string()),
-        HumanMotion::Keypoints(k) => {
-            retarget_keypoints(spec, k, &KeypointRetargetOptions::default())
-                .map(|(reference, _report)| reference)
-                .map_err(|e| e.to_string())
+/// How to retarget: the SMPL-X body model (its shape and mean hands), and whether the hands are
+/// retargeted too.
+#[derive(Debug)]
+struct How {
+    model: Option<SmplxModel>,
+    hands: bool,
+}
+
+impl How {
+    /// `smplx_model` read once (a bad file is an error naming it).
+    fn new(smplx_model: Option<PathBuf>, hands: bool) -> PyResult<Self> {
+        let model = smplx_model
+            .map(|p| mio::read_smplx_model(&p))
+            .transpose()
+            .map_err(errors::motion)?;
+        Ok(Self { model, hands })
+    }
+
+    /// Human motion retargeted as `signbot retarget` does: an SMPL-X clip on the model's
+    /// skeleton shaped by the clip's betas (else the built-in one), its hands by their
+    /// retargeters unless `hands` is false; a keypoint clip by
+    /// [`signbot::retarget::retarget_motion`]. A clip whose hand poses are relative to the mean
+    /// hand is refused without a model that carries it, rather than retargeted without hands.
+    fn retarget(
+        &self,
+        spec: &EmbodimentSpec,
+        motion: &HumanMotion,
+    ) -> Result<RobotReference, String> {
+        let HumanMotion::Smplx(clip) = motion else {
+            return signbot::retarget::retarget_motion(spec, &HumanSkeleton::default(), motion)
+                .map_err(|e| e.to_string());
+        };
+        let skeleton = match &self.model {
+            None => HumanSkeleton::default(),
+            Some(m) => {
+                let n = clip.betas.len().min(m.shape_components());
+                m.skeleton(&clip.betas[..n])
+                    .map_err(|e| format!("smplx_model {}: {e}", m.file().display()))?
+            }
+        };
+        if self.hands && !clip.flat_hand_mean && skeleton.hands_mean().is_none() {
+            return Err(
+                "the clip's hand poses are relative to the SMPL-X mean hand \
+                 (flat_hand_mean = False) and the built-in skeleton carries no mean hand: pass \
+                 smplx_model=PATH (SMPLX_NEUTRAL.npz), or hands=False to retarget the body only"
+                    .into(),
+            );
         }
+        retarget_clip_full(
+            spec,
+            &skeleton,
+            clip,
+            &BodyRetargetOptions::default(),
+            self.hands,
+        )
+        .map(|(reference, _report)| reference)
+        .map_err(|e| e.to_string())
     }
 }
 
-/// Retargets a motion onto an embodiment.
+/// Retargets a motion onto an embodiment (`smplx_model`: an SMPL-X model file for the clip's
+/// shape and mean hands; `hands=False`: the body only).
 #[pyfunction]
+#[pyo3(signature = (embodiment, motion, smplx_model=None, hands=true))]
 pub(crate) fn retarget(
     py: Python<'_>,
     embodiment: &PyEmbodiment,
     motion: &PyMotion,
+    smplx_model: Option<PathBuf>,
+    hands: bool,
 ) -> PyResult<PyReference> {
     let spec = &embodiment.spec;
+    let how = How::new(smplx_model, hands)?;
     let reference = py
-        .detach(|| retarget_motion(spec, &motion.motion))
+        .detach(|| how.retarget(spec, &motion.motion))
         .map_err(errors::retarget)?;
     Ok(PyReference { reference })
 }
@@ -307,36 +372,45 @@ impl FileFailure {
 /// Reads one motion file and retargets it; errors say which file.
 fn retarget_one(
     spec: &EmbodimentSpec,
+    how: &How,
     input: &std::path::Path,
 ) -> Result<RobotReference, FileFailure> {
     let motion = mio::read_motion(input).map_err(|e| FileFailure::Read(e.to_string()))?;
-    retarget_motion(spec, &motion)
+    how.retarget(spec, &motion)
         .map_err(|e| FileFailure::Retarget(format!("retargeting {}: {e}", input.display())))
 }
 
-/// Reads and retargets a motion file.
+/// Reads and retargets a motion file (`smplx_model`, `hands` as for [`retarget`]).
 #[pyfunction]
+#[pyo3(signature = (embodiment, path, smplx_model=None, hands=true))]
 pub(crate) fn retarget_file(
     py: Python<'_>,
     embodiment: &PyEmbodiment,
     path: PathBuf,
+    smplx_model: Option<PathBuf>,
+    hands: bool,
 ) -> PyResult<PyReference> {
     let spec = &embodiment.spec;
+    let how = How::new(smplx_model, hands)?;
     let reference = py
-        .detach(|| retarget_one(spec, &path))
+        .detach(|| retarget_one(spec, &how, &path))
         .map_err(FileFailure::into_py)?;
     Ok(PyReference { reference })
 }
 
 /// Retargets many files in parallel (all cores, without the GIL), writing `outputs[i]`
 /// (binary references, atomically) from `inputs[i]`. Returns one entry per file: `None` when it
-/// was written, else the error message; one file's failure does not stop the others.
+/// was written, else the error message; one file's failure does not stop the others
+/// (`smplx_model`, read once, and `hands` as for [`retarget`]).
 #[pyfunction]
+#[pyo3(signature = (embodiment, inputs, outputs, smplx_model=None, hands=true))]
 pub(crate) fn retarget_files(
     py: Python<'_>,
     embodiment: &PyEmbodiment,
     inputs: Vec<PathBuf>,
     outputs: Vec<PathBuf>,
+    smplx_model: Option<PathBuf>,
+    hands: bool,
 ) -> PyResult<Vec<Option<String>>> {
     if inputs.len() != outputs.len() {
         return Err(errors::argument(format!(
@@ -346,12 +420,13 @@ pub(crate) fn retarget_files(
         )));
     }
     let spec = &embodiment.spec;
+    let how = How::new(smplx_model, hands)?;
     Ok(py.detach(|| {
         inputs
             .par_iter()
             .zip(outputs.par_iter())
             .map(|(input, output)| {
-                let reference = retarget_one(spec, input).map_err(FileFailure::message)?;
+                let reference = retarget_one(spec, &how, input).map_err(FileFailure::message)?;
                 mio::write_reference(output, &reference, NativeFormat::Binary)
                     .map_err(|e| e.to_string())
             })

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -105,6 +107,27 @@ def test_retargeting_a_clip_and_a_batch_of_files(h1, h1_reference, tmp_path: Pat
     np.testing.assert_array_equal(single.q, signbot.read_reference(str(tmp_path / "good_ref.sbm")).q)
     with pytest.raises(signbot.MotionError):
         signbot.retarget_file(h1, str(tmp_path / "bad.npz"))
+
+
+def test_mean_relative_hands_need_the_smplx_model_or_hands_off(h1, tmp_path: Path):
+    # A SignAvatars clip: hand poses relative to the SMPL-X mean hand (flat_hand_mean = False).
+    clip = str(MOTION_FIXTURES / "signavatars.pkl")
+    assert signbot.read_motion(clip).flat_hand_mean is False
+    with pytest.raises(signbot.RetargetError, match="smplx_model=PATH"):
+        signbot.retarget_file(h1, clip)
+    body_only = signbot.retarget_file(h1, clip, hands=False)
+    # A made-up model file in the real ones' layout (never a real model) carries the mean hands.
+    subprocess.run([sys.executable, str(REPO / "scripts/fixtures/make_smplx_model.py"),
+                    "--out", str(tmp_path)], check=True, capture_output=True)
+    model = tmp_path / "SMPLX_FAKE.npz"
+    with_hands = signbot.retarget_file(h1, clip, smplx_model=model)
+    assert with_hands.frames == body_only.frames
+    fingers = [i for i, n in enumerate(h1.dof_names) if "index" in n or "thumb" in n]
+    assert np.abs(with_hands.q[:, fingers] - body_only.q[:, fingers]).max() > 1e-3
+    with pytest.raises(signbot.MotionError):
+        signbot.retarget_file(h1, clip, smplx_model=tmp_path / "missing.npz")
+    errors = signbot.retarget_files(h1, [clip], [str(tmp_path / "out.sbm")], smplx_model=model)
+    assert errors == [None]
 
 
 def test_an_episode_as_signbot_run_runs_it(h1, h1_reference):

@@ -97,10 +97,10 @@ def run_episode(
     """Runs one episode as ``signbot run`` does; returns its report (metrics, end, rates) and
     its trajectory (``None`` when ``record_trajectory`` is false) as dictionaries.
 
-    ``lower`` is ``pd-stand``, ``whole-body``, ``ankle-balance``, ``ppo`` (``policy`` = a
-    directory written by ``signbot train``) or ``onnx`` (``policy`` = an ONNX actor,
-    ``policy_layout`` = its layout TOML); by default ``onnx``/``ppo`` when a policy is given,
-    else ``pd-stand``.
+    ``lower`` is ``pd-stand``, ``whole-body``, ``ankle-balance``, ``mpc`` (a wheeled base),
+    ``ppo`` (``policy`` = a directory written by ``signbot train``) or ``onnx`` (``policy`` = an
+    ONNX actor, ``policy_layout`` = its layout TOML); by default ``onnx``/``ppo`` when a policy
+    is given, else ``mpc`` for a wheeled robot and ``pd-stand`` for the others.
     """
     emb = _embodiment(embodiment)
     ref = _reference(reference, emb)

@@ -15,7 +15,51 @@ use body::{BodyRetargetError, BodyRetargetOptions, BodyRetargetReport, HandInput
 use hand::{operator_frame_keypoints, HandRetargeter};
 use signbot_core::embodiment::EmbodimentSpec;
 use signbot_core::motion::skeleton::HumanSkeleton;
-use signbot_core::motion::{RobotReference, SmplxClip};
+use signbot_core::motion::{HumanMotion, RobotReference, SmplxClip};
+
+/// Why [`retarget_motion`] failed: the retargeter that did.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RetargetError {
+    /// An SMPL-X clip (the body and hand retargeters, or the keypoint IK without a body map).
+    #[error(transparent)]
+    Body(#[from] BodyRetargetError),
+    /// A keypoint clip on an embodiment with a body map.
+    #[error(transparent)]
+    Keypoints(#[from] keypoints::KeypointRetargetError),
+    /// A keypoint clip on an embodiment without a body map.
+    #[error(transparent)]
+    Position(#[from] position::PositionRetargetError),
+}
+
+/// Either kind of human motion retargeted with the defaults, as every front end does: an SMPL-X
+/// clip by [`retarget_clip_full`] on `skeleton` (the hands whenever the skeleton can read the
+/// clip's hand poses), a real signer's keypoints by IK on the arm keypoints and the vector
+/// method on the hands ([`retarget_keypoints`]), or, for an embodiment without a body map (one
+/// `embodiment new` inferred), by the keypoint-position IK ([`position`]).
+pub fn retarget_motion(
+    spec: &EmbodimentSpec,
+    skeleton: &HumanSkeleton,
+    motion: &HumanMotion,
+) -> Result<RobotReference, RetargetError> {
+    match motion {
+        HumanMotion::Smplx(clip) => {
+            let hands = clip.flat_hand_mean || skeleton.hands_mean().is_some();
+            let options = BodyRetargetOptions::default();
+            Ok(retarget_clip_full(spec, skeleton, clip, &options, hands)?.0)
+        }
+        HumanMotion::Keypoints(keypoints)
+            if spec.body_retarget().is_none() && position::can_retarget(spec) =>
+        {
+            let options = position::PositionRetargetOptions::default();
+            Ok(position::retarget_keypoint_positions(spec, keypoints, &options)?.0)
+        }
+        HumanMotion::Keypoints(keypoints) => {
+            let options = keypoints::KeypointRetargetOptions::default();
+            Ok(retarget_keypoints(spec, keypoints, &options)?.0)
+        }
+    }
+}
 
 /// A human clip retargeted with the defaults: the built-in skeleton, default body options, and
 /// the hands too when the clip's hand poses are absolute ([`SmplxClip::flat_hand_mean`]); see

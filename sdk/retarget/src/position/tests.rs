@@ -124,3 +124,17 @@ fn a_hand_alone_has_no_arm_to_retarget() {
     .unwrap_err();
     assert!(matches!(err, PositionRetargetError::NoArms { .. }), "{err}");
 }
+
+/// `retarget_motion`, every front end's entry point, sends a map-less embodiment's keypoint
+/// clips here too (they went to the mapped robots' keypoint path, which moved only the hands).
+#[test]
+fn retarget_motion_places_the_arms_of_a_mapless_embodiment_from_keypoints() {
+    let spec = inferred();
+    let keypoints = KeypointClip::from_smplx(&waving(), &HumanSkeleton::default()).unwrap();
+    let (direct, _) =
+        retarget_keypoint_positions(&spec, &keypoints, &PositionRetargetOptions::default())
+            .unwrap();
+    let motion = signbot_core::motion::HumanMotion::Keypoints(keypoints);
+    let reference = crate::retarget_motion(&spec, &HumanSkeleton::default(), &motion).unwrap();
+    assert_eq!(reference.q, direct.q);
+}
