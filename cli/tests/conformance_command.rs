@@ -58,7 +58,7 @@ fn a_backend_that_aborts_fails_its_cases_not_the_suite() {
     assert!(why.contains("signal") || why.contains("exit code"), "{why}");
     // The second backend ran in its own process and produced its full report.
     assert_eq!(reports[1]["backend"], "reference");
-    assert_eq!(reports[1]["cases"].as_array().unwrap().len(), 21);
+    assert_eq!(reports[1]["cases"].as_array().unwrap().len(), 25);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("conformance failed"), "{stderr}");
 }

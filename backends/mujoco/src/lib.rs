@@ -126,6 +126,10 @@ impl PhysicsBackend for MujocoBackend {
     }
 
     fn create_world(&self, spec: &WorldSpec) -> Result<Box<dyn World>, SimError> {
+        // DoFs driven kinematically: the SDK builds the reduced model, this backend simulates it.
+        if let Some(world) = signbot_core::sim::kinematic_joints::create_world(self, spec)? {
+            return Ok(world);
+        }
         MujocoWorld::new(spec).map(|w| Box::new(w) as Box<dyn World>)
     }
 }

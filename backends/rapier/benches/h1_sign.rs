@@ -13,15 +13,19 @@
 //! took 2 substeps of 2 PGS iterations; measured in the same run) and the lowest base height
 //! (H1 stood throughout if it stays near its 1 m).
 //!
+//! The last setting drives the hands' 30 DoFs kinematically (`WorldSpec::kinematic_joints`, H1's
+//! manifest's default since issue 22), so rapier's multibody carries 25 DoFs; the others simulate
+//! all 55 whatever the manifest says.
+//!
 //! Open loop, so only the physics is timed: the episode's controller (PPO policy, Ruckig
 //! tracker, rewards) costs the same on any backend.
 
 use std::time::Instant;
 
 use serde_json::Value;
-use signbot_backend_rapier::RapierWorld;
+use signbot_backend_rapier::RapierBackend;
 use signbot_core::embodiment::{EmbodimentSpec, JointGroup};
-use signbot_core::sim::{Command, World, WorldSpec};
+use signbot_core::sim::{Command, PhysicsBackend, WorldSpec};
 
 const MANIFEST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../embodiments/h1/h1.toml");
 const TARGETS: &str = concat!(
@@ -57,9 +61,26 @@ fn targets(dofs: &[String]) -> (Vec<Vec<f64>>, f64) {
     (rows, v["control_dt"].as_f64().expect("control_dt"))
 }
 
-/// One replay of the episode; returns the wall time [s] and the lowest base height [m].
-fn episode(e: &EmbodimentSpec, options: &Value, rows: &[Vec<f64>], control_dt: f64) -> (f64, f64) {
+/// One replay of the episode, the hands' DoFs driven kinematically (`WorldSpec::kinematic_joints`)
+/// or simulated; returns the wall time [s] and the lowest base height [m].
+fn episode(
+    e: &EmbodimentSpec,
+    options: &Value,
+    kinematic_hands: bool,
+    rows: &[Vec<f64>],
+    control_dt: f64,
+) -> (f64, f64) {
     let mut spec = WorldSpec::for_embodiment(e);
+    spec.kinematic_joints = if kinematic_hands {
+        let model = e.model();
+        e.group(JointGroup::LeftHand)
+            .into_iter()
+            .chain(e.group(JointGroup::RightHand))
+            .map(|d| model.joints()[model.dof_joints()[d]].name.clone())
+            .collect()
+    } else {
+        Vec::new()
+    };
     let held: Vec<usize> = e
         .group(JointGroup::Legs)
         .into_iter()
@@ -74,7 +95,7 @@ fn episode(e: &EmbodimentSpec, options: &Value, rows: &[Vec<f64>], control_dt: f
     }
     let decimation = (control_dt / spec.dt).round() as usize;
     let mut targets = e.default_pose().to_vec();
-    let mut world = RapierWorld::new(&spec).expect("H1 world");
+    let mut world = RapierBackend.create_world(&spec).expect("H1 world");
     // Settled on its feet first (1 s at the default pose, untimed), as in `h1_stand`.
     world
         .command(Command::Pd {
@@ -129,25 +150,34 @@ fn main() {
         (
             "rapier's defaults (4 substeps, 1 PGS iteration)",
             serde_json::json!({"solver_iterations": 4, "pgs_iterations": 1}),
+            false,
         ),
         (
-            "this backend's defaults (2 substeps, 2 PGS iterations)",
+            "this backend's defaults (3 substeps, 2 PGS iterations)",
             serde_json::json!({}),
+            false,
         ),
         (
             "1 substep, 2 PGS iterations",
             serde_json::json!({"solver_iterations": 1}),
+            false,
         ),
         (
             "hands split off (split_links), defaults",
             serde_json::json!({"split_links": ["L_base_link", "R_base_link"]}),
+            false,
+        ),
+        (
+            "kinematic hands (kinematic_joints), defaults",
+            serde_json::json!({}),
+            true,
         ),
     ];
     let mut times = vec![Vec::new(); settings.len()];
     let mut heights = vec![0.0; settings.len()];
     for _ in 0..RUNS {
-        for (i, (_, options)) in settings.iter().enumerate() {
-            let (t, z) = episode(&e, options, &rows, control_dt);
+        for (i, (_, options, kinematic)) in settings.iter().enumerate() {
+            let (t, z) = episode(&e, options, *kinematic, &rows, control_dt);
             times[i].push(t);
             heights[i] = z;
         }
@@ -157,7 +187,7 @@ fn main() {
         t[t.len() / 2]
     };
     let medians: Vec<f64> = times.iter_mut().map(median).collect();
-    for (i, (name, _)) in settings.iter().enumerate() {
+    for (i, (name, _, _)) in settings.iter().enumerate() {
         eprintln!(
             "h1_sign {name}: {:.3} s for {simulated:.2} s = {:.2}x real time, {:.2}x the first; \
              lowest base height {:.3} m (median of {RUNS})",

@@ -468,6 +468,12 @@ impl PhysicsBackend for DynBackend {
     }
 
     fn create_world(&self, spec: &WorldSpec) -> Result<Box<dyn World>, SimError> {
+        // DoFs driven kinematically are reduced on this side of the ABI: the plugin gets the
+        // reduced spec with none left, so one built against an older core (whose spec has no
+        // such field and would drop it) simulates the reduced model too.
+        if let Some(world) = signbot_core::sim::kinematic_joints::create_world(self, spec)? {
+            return Ok(world);
+        }
         let json = serde_json::to_string(spec).map_err(|e| SimError::InvalidSpec {
             detail: format!("cannot serialize the world spec: {e}"),
         })?;

@@ -51,6 +51,7 @@ fn spec(panic_in: &str) -> WorldSpec {
         mass_policy: Default::default(),
         mesh_locator: Default::default(),
         options,
+        kinematic_joints: Vec::new(),
     }
 }
 

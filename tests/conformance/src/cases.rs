@@ -55,6 +55,14 @@ pub(crate) static PHYSICS_CASES: &[Case<B>] = &[
         description: "Two worlds, the same spec and 500 identical commands: the largest state difference (must be exactly 0)." },
     Case { name: "nan_command_is_an_error", unit: "-", run: nan_command,
         description: "A NaN torque is refused with an error and the state stays finite (1 = refused and finite)." },
+    Case { name: "kinematic_joints_follow_targets", unit: "rad", run: kinematic_follow,
+        description: "An arm with a two-finger hand, the fingers driven kinematically (WorldSpec::kinematic_joints): finger targets sweeping past the joint limits for 1 s, the largest difference of the reported finger positions from their targets clamped to the limits, after the sizes and order of q, v, tau are checked to be the full model's (must be 0)." },
+    Case { name: "kinematic_joints_link_poses", unit: "m", run: kinematic_link_poses,
+        description: "The same run: the largest distance of any link's reported pose (the fingers' and the mimicked tip's) from the full model's forward kinematics at the reported q." },
+    Case { name: "kinematic_joints_gravity_compensation", unit: "rad", run: kinematic_gravity,
+        description: "The arm with kinematic fingers, bolted, held 2 s by the full model's RNEA gravity torques: the largest drift of the simulated joints (the fingers' mass lumped into the hand at their rest pose weighs on both shoulder axes as in the full model)." },
+    Case { name: "kinematic_joints_ground_carries_mass", unit: "kg", run: kinematic_ground_mass,
+        description: "A box carrying a 0.5 kg flap on a kinematic hinge, resting 1 s on the ground: the vertical contact force divided by g against the full model's mass (±1 %)." },
 ];
 
 fn steps(world: &mut dyn World, n: usize) -> Result<(), SimError> {
@@ -519,6 +527,146 @@ fn nan_command(b: &B) -> (Check, Measured) {
             .chain(&w.state().v)
             .all(|x| x.is_finite());
         Ok(if refused && finite { 1.0 } else { 0.0 })
+    };
+    (check, run())
+}
+
+/// The kinematic finger targets at step `i` of the sweep: past both limits of `finger_a`
+/// (−0.2, 1.5) and `finger_b`.
+fn finger_targets(i: usize) -> [f64; 2] {
+    let t = i as f64 * 0.005;
+    [
+        0.65 + 1.2 * (2.0 * PI * t).sin(),
+        0.65 - 1.2 * (3.0 * PI * t).cos(),
+    ]
+}
+
+/// The fingers' run: (largest finger error, largest link-pose error), the sizes checked.
+fn kinematic_run(b: &B) -> Result<(f64, f64), SimError> {
+    use signbot::kinematics::{forward_kinematics, link_pose};
+    use signbot::model::{BaseJoint, RobotModel};
+    use signbot::sim::Pose;
+    let s = kinematic_hand();
+    let model = RobotModel::from_urdf_str(&s.urdf, BaseJoint::Fixed).map_err(|e| {
+        SimError::InvalidSpec {
+            detail: e.to_string(),
+        }
+    })?;
+    let mut w = b.create_world(&s)?;
+    let dims = w.dims();
+    let sizes = |st: &signbot::sim::RobotState| (st.q.len(), st.v.len(), st.tau.len());
+    if (dims.nq, dims.nv, dims.dof, dims.links) != (4, 4, 4, model.links().len())
+        || sizes(w.state()) != (4, 4, 4)
+        || w.state().q != s.initial_q
+    {
+        return Err(SimError::Backend {
+            backend: "suite".into(),
+            message: format!(
+                "the world shows {dims:?} and q {:?}, not the full model's sizes and initial q",
+                w.state().q
+            ),
+        });
+    }
+    let mut data = model.data();
+    let mut poses = vec![
+        Pose {
+            position: [0.0; 3],
+            orientation_xyzw: [0.0, 0.0, 0.0, 1.0],
+        };
+        model.links().len()
+    ];
+    let (mut q_error, mut pose_error) = (0.0f64, 0.0f64);
+    let limits = [(-0.2, 1.5), (-0.2, 1.5)];
+    for i in 0..200 {
+        let f = finger_targets(i);
+        let targets = [0.6 + 0.3 * (i as f64 * 0.01).sin(), -0.4, f[0], f[1]];
+        w.command(Command::Pd {
+            targets: &targets,
+            feedforward: None,
+        })?;
+        w.step()?;
+        let st = w.state();
+        for k in 0..2 {
+            let expected = f[k].clamp(limits[k].0, limits[k].1);
+            q_error = q_error.max((st.q[2 + k] - expected).abs());
+        }
+        w.link_poses(&mut poses)?;
+        forward_kinematics(&model, &mut data, &st.q).map_err(|e| SimError::Backend {
+            backend: "suite".into(),
+            message: e.to_string(),
+        })?;
+        for (l, p) in poses.iter().enumerate() {
+            let x = link_pose(&model, &data, l).translation;
+            let d = (0..3).map(|c| (p.position[c] - x[c]).powi(2)).sum::<f64>();
+            pose_error = pose_error.max(d.sqrt());
+        }
+    }
+    Ok((q_error, pose_error))
+}
+
+fn kinematic_follow(b: &B) -> (Check, Measured) {
+    (Check::AtMost { limit: 0.0 }, kinematic_run(b).map(|r| r.0))
+}
+
+fn kinematic_link_poses(b: &B) -> (Check, Measured) {
+    // The simulated arm's own poses are the backend's (its integration error is in the other
+    // cases); what is checked is that the fingers ride on the hand where the model puts them.
+    (Check::AtMost { limit: 1e-9 }, kinematic_run(b).map(|r| r.1))
+}
+
+fn kinematic_gravity(b: &B) -> (Check, Measured) {
+    use signbot::dynamics::gravity_torques;
+    use signbot::model::{BaseJoint, RobotModel};
+    let check = Check::AtMost { limit: 1e-3 };
+    let run = || {
+        let mut s = kinematic_hand();
+        for a in &mut s.actuators {
+            a.torque_limit = f64::INFINITY;
+        }
+        let model = RobotModel::from_urdf_str(&s.urdf, BaseJoint::Fixed).map_err(|e| {
+            SimError::InvalidSpec {
+                detail: e.to_string(),
+            }
+        })?;
+        let mut data = model.data();
+        let mut w = b.create_world(&s)?;
+        let q0 = s.initial_q.clone();
+        let mut worst = 0.0f64;
+        for _ in 0..400 {
+            let q = w.state().q.clone();
+            let tau = gravity_torques(&model, &mut data, &q)
+                .map_err(|e| SimError::Backend {
+                    backend: "suite".into(),
+                    message: e.to_string(),
+                })?
+                .clone();
+            w.command(Command::Torque(tau.as_slice()))?;
+            w.step()?;
+            worst = worst.max(
+                w.state().q[..2]
+                    .iter()
+                    .zip(&q0)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max),
+            );
+        }
+        Ok(worst)
+    };
+    (check, run())
+}
+
+fn kinematic_ground_mass(b: &B) -> (Check, Measured) {
+    let mass = BOX_MASS + 0.5;
+    let check = Check::Within {
+        reference: mass,
+        tolerance: 0.01 * mass,
+    };
+    let run = || {
+        let mut s = box_with_kinematic_flap();
+        s.contact_links = vec!["box".into()];
+        let mut w = b.create_world(&s)?;
+        steps(w.as_mut(), 200)?;
+        Ok(w.state().contact_forces.iter().map(|f| f[2]).sum::<f64>() / G)
     };
     (check, run())
 }

@@ -106,3 +106,80 @@ pub(crate) fn box_on_ground(friction: f64) -> WorldSpec {
     s.initial_q[2] = BOX_SIDE / 2.0;
     s
 }
+
+/// A fixed-base arm (shoulder pitch and roll) with a hand and two fingers, one of them with a
+/// mimicked tip: the robot of the kinematic-joints cases. The fingers' DoFs are `finger_a` and
+/// `finger_b`; their links weigh 0.13 kg against the arm's 1.5 kg.
+pub(crate) fn hand_urdf() -> String {
+    let link = |name: &str, mass: f64, com: &str| {
+        let i = mass * 1e-3;
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="{com}"/><mass value="{mass}"/>
+      <inertia ixx="{i}" iyy="{i}" izz="{}" ixy="0" ixz="0" iyz="0"/></inertial></link>"#,
+            i / 2.0
+        )
+    };
+    format!(
+        r#"<robot name="hand">
+  <link name="base"/>
+  <joint name="shoulder_pitch" type="revolute"><parent link="base"/><child link="shoulder"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  {}
+  <joint name="shoulder_roll" type="revolute"><parent link="shoulder"/><child link="upper"/>
+    <axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  {}
+  <joint name="wrist" type="fixed"><parent link="upper"/><child link="palm"/><origin xyz="0 0 -0.4" rpy="0 0.2 0"/></joint>
+  {}
+  <joint name="finger_a" type="revolute"><parent link="palm"/><child link="a"/>
+    <origin xyz="0.03 0.01 -0.08" rpy="0.1 0 0.3"/><axis xyz="0 1 0"/><limit lower="-0.2" upper="1.5" effort="2" velocity="8"/></joint>
+  {}
+  <joint name="finger_a_tip" type="revolute"><parent link="a"/><child link="a_tip"/>
+    <origin xyz="0 0 -0.04"/><axis xyz="0 1 0"/><limit lower="0" upper="1.7" effort="2" velocity="8"/>
+    <mimic joint="finger_a" multiplier="1.1" offset="0.05"/></joint>
+  {}
+  <joint name="finger_b" type="revolute"><parent link="palm"/><child link="b"/>
+    <origin xyz="-0.03 0 -0.08"/><axis xyz="0 -1 0"/><limit lower="-0.2" upper="1.5" effort="2" velocity="8"/></joint>
+  {}
+</robot>"#,
+        link("shoulder", 0.2, "0 0 -0.02"),
+        link("upper", 1.0, "0 0.02 -0.2"),
+        link("palm", 0.3, "0.01 0 -0.04"),
+        link("a", 0.05, "0 0 -0.02"),
+        link("a_tip", 0.03, "0 0 -0.015"),
+        link("b", 0.05, "0 0 -0.02"),
+    )
+}
+
+/// [`hand_urdf`] in free space, its fingers driven kinematically, the arm held away from the
+/// vertical (so gravity loads both shoulder joints) and the fingers bent.
+pub(crate) fn kinematic_hand() -> WorldSpec {
+    let mut s = spec(&hand_urdf(), false, 0.005, None);
+    s.initial_q = vec![0.6, -0.4, 0.7, 0.3];
+    s.with_kinematic_joints(["finger_*"])
+}
+
+/// The box of [`box_on_ground`] carrying a 0.5 kg flap on a kinematic hinge (no collision shape),
+/// bent at rest: the floating robot of the kinematic-joints weight case.
+pub(crate) fn box_with_kinematic_flap() -> WorldSpec {
+    let urdf = box_urdf().replace(
+        "</link></robot>",
+        r#"</link>
+  <joint name="flap" type="revolute"><parent link="box"/><child link="flap"/>
+    <origin xyz="0.1 0 0.1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="5"/></joint>
+  <link name="flap"><inertial><origin xyz="0.1 0 0"/><mass value="0.5"/>
+    <inertia ixx="1e-4" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>
+</robot>"#,
+    );
+    let mut s = spec(
+        &urdf,
+        true,
+        0.005,
+        Some(Ground {
+            friction: 1.0,
+            restitution: 0.0,
+        }),
+    );
+    s.initial_q[2] = BOX_SIDE / 2.0;
+    s.initial_q[7] = -0.5;
+    s.with_kinematic_joints(["flap"])
+}

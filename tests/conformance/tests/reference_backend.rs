@@ -16,6 +16,7 @@ fn contact_free_cases_pass_on_the_reference_backend() {
         "no_bounce",
         "imu_at_rest",
         "push_direction",
+        "kinematic_joints_ground_carries_mass",
     ];
     for r in &results {
         if needs_contact_or_limits.contains(&r.name.as_str()) {
@@ -34,5 +35,5 @@ fn contact_free_cases_pass_on_the_reference_backend() {
             );
         }
     }
-    assert_eq!(results.len(), 21);
+    assert_eq!(results.len(), 25);
 }

@@ -35,6 +35,10 @@ pub(crate) struct SimulationSection {
     /// Moving bodies a physics engine cannot simulate: refused (default) or fixed as named.
     #[serde(default)]
     pub(crate) mass_policy: crate::sim::MassPolicy,
+    /// DoFs driven kinematically (set to their targets each step, their mass lumped into the
+    /// parent body): joint groups (`left_hand`), joint names or glob patterns.
+    #[serde(default)]
+    pub(crate) kinematic_joints: Vec<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -336,6 +336,7 @@ pub struct EmbodimentSpec {
     policy: manifest::PolicySection,
     repairs: Vec<crate::model::Repair>,
     mass_policy: crate::sim::MassPolicy,
+    kinematic_joints: Vec<String>,
     package_paths: Vec<PathBuf>,
 }
 
@@ -416,6 +417,12 @@ impl EmbodimentSpec {
     /// cannot simulate.
     pub fn mass_policy(&self) -> crate::sim::MassPolicy {
         self.mass_policy
+    }
+
+    /// The manifest's `[simulation] kinematic_joints`, resolved to DoF names in canonical order:
+    /// the DoFs every backend drives kinematically ([`crate::sim::kinematic_joints`]).
+    pub fn kinematic_joints(&self) -> &[String] {
+        &self.kinematic_joints
     }
 
     /// The robot model.

@@ -69,6 +69,7 @@ pub(super) fn resolve(
         policy: manifest.policy,
         repairs,
         mass_policy: manifest.simulation.mass_policy,
+        kinematic_joints: parts.kinematic_joints,
         package_paths: manifest
             .robot
             .package_path
@@ -89,6 +90,7 @@ struct Parts {
     contact_links: Vec<usize>,
     body_retarget: Option<BodyRetargetMap>,
     hand_retarget: Vec<HandRetargetConfig>,
+    kinematic_joints: Vec<String>,
 }
 
 struct Resolver<'m> {
@@ -225,6 +227,7 @@ impl Resolver<'_> {
             .collect();
         let body_retarget = self.body_retarget(m);
         let hand_retarget = self.hand_retarget(m);
+        let kinematic_joints = self.kinematic_joints(m, group_of_dof.as_deref());
         Some(Parts {
             spawn_height,
             rates: rates?,
@@ -235,7 +238,42 @@ impl Resolver<'_> {
             contact_links,
             body_retarget,
             hand_retarget,
+            kinematic_joints,
         })
+    }
+
+    /// `[simulation] kinematic_joints`: joint groups, joint names or patterns, resolved to DoF
+    /// names in canonical order (what [`crate::sim::WorldSpec::kinematic_joints`] takes).
+    fn kinematic_joints(&mut self, m: &Manifest, groups: Option<&[JointGroup]>) -> Vec<String> {
+        const SECTION: &str = "simulation.kinematic_joints";
+        let mut dofs = Vec::new();
+        for entry in &m.simulation.kinematic_joints {
+            if let Some(group) = JointGroup::ALL.into_iter().find(|g| g.key() == entry) {
+                let Some(groups) = groups else { continue };
+                let before = dofs.len();
+                dofs.extend((0..groups.len()).filter(|&d| groups[d] == group));
+                if dofs.len() == before {
+                    self.invalid(
+                        format!("[{SECTION}] {entry}"),
+                        "names a joint group with no joints",
+                    );
+                }
+            } else if !is_pattern(entry) && self.model.joint_id(entry).is_none() {
+                let groups: Vec<&str> = JointGroup::ALL.iter().map(|g| g.key()).collect();
+                self.problem(ManifestProblem::UnknownJoint {
+                    section: SECTION.to_owned(),
+                    name: entry.clone(),
+                    hint: format!(", nor a joint group ({})", groups.join(", ")),
+                });
+            } else {
+                dofs.extend(self.dofs_matching(SECTION, entry));
+            }
+        }
+        dofs.sort_unstable();
+        dofs.dedup();
+        dofs.into_iter()
+            .map(|d| self.dof_name(d).to_owned())
+            .collect()
     }
 
     fn robot_and_control(&mut self, m: &Manifest) -> f64 {

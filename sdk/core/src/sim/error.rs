@@ -18,6 +18,14 @@ pub enum SimError {
         /// The bodies, by link.
         bodies: Vec<super::NonPhysicalBody>,
     },
+    /// A spec option names a joint the model has no DoF of (or a pattern matching none).
+    #[error("invalid world spec: {option}: {detail}")]
+    UnknownJoint {
+        /// The option (`kinematic_joints`).
+        option: String,
+        /// The name or pattern, and what the model has instead.
+        detail: String,
+    },
     /// A command or reset state of the wrong size or with non-finite values. The world is
     /// unchanged.
     #[error("invalid {what}: {detail}")]

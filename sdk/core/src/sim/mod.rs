@@ -15,7 +15,9 @@
 //! ([`normalized_configuration`]) and of a link-pose buffer ([`check_link_poses`]), the options
 //! meant for one backend ([`backend_options`]), the bodies' mass properties under
 //! [`DynamicsParams`] ([`DynamicsParams::body_inertias`], [`principal_axes`]) and the IMU reading
-//! of a base ([`Imu::from_base_motion`]).
+//! of a base ([`Imu::from_base_motion`]). DoFs driven kinematically
+//! ([`WorldSpec::kinematic_joints`]) are honoured here once for every backend
+//! ([`kinematic_joints`]).
 //!
 //! # Example
 //! ```
@@ -39,6 +41,7 @@
 
 mod actuation;
 mod error;
+pub mod kinematic_joints;
 mod mass_policy;
 mod perturbation;
 pub mod reference;

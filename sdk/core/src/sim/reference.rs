@@ -27,6 +27,9 @@ impl PhysicsBackend for ReferenceBackend {
     }
 
     fn create_world(&self, spec: &WorldSpec) -> Result<Box<dyn World>, SimError> {
+        if let Some(world) = super::kinematic_joints::create_world(self, spec)? {
+            return Ok(world);
+        }
         ReferenceWorld::new(spec).map(|w| Box::new(w) as Box<dyn World>)
     }
 }

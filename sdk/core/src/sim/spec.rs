@@ -79,6 +79,13 @@ pub struct WorldSpec {
     /// backend's name to address one backend only ([`super::backend_options`]).
     #[serde(default)]
     pub options: serde_json::Map<String, serde_json::Value>,
+    /// DoFs driven kinematically rather than simulated, by name or glob pattern over the
+    /// model's DoF names (e.g. a humanoid's fingers): every backend simulates them as fixed
+    /// joints at their initial position (their links' mass lumped into the parent body) and
+    /// reports them at their PD targets, clamped to the joint limits
+    /// ([`super::kinematic_joints`]). Empty: every DoF is simulated.
+    #[serde(default)]
+    pub kinematic_joints: Vec<String>,
 }
 
 impl WorldSpec {
@@ -117,6 +124,7 @@ impl WorldSpec {
                 spec.package_paths().to_vec(),
             ),
             options: Default::default(),
+            kinematic_joints: spec.kinematic_joints().to_vec(),
         }
     }
 
@@ -153,6 +161,7 @@ impl WorldSpec {
             mass_policy: MassPolicy::default(),
             mesh_locator: MeshLocator::with_env(None, Vec::new()),
             options: Default::default(),
+            kinematic_joints: Vec::new(),
         })
     }
 
@@ -265,6 +274,16 @@ impl WorldSpec {
     /// The same spec without a ground plane.
     pub fn without_ground(mut self) -> Self {
         self.ground = None;
+        self
+    }
+
+    /// The same spec with these DoFs (names or glob patterns) driven kinematically
+    /// ([`super::kinematic_joints`]).
+    pub fn with_kinematic_joints<S: Into<String>>(
+        mut self,
+        joints: impl IntoIterator<Item = S>,
+    ) -> Self {
+        self.kinematic_joints = joints.into_iter().map(Into::into).collect();
         self
     }
 
