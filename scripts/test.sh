@@ -96,6 +96,8 @@ PYO3_PYTHON="$venv/bin/python" "$venv/bin/maturin" build --release --quiet -m py
   --features mujoco --auditwheel skip --target-dir "$root/target" --out "$root/target/wheels" \
   -i "$venv/bin/python"
 "$venv/bin/pip" install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/signbot-*.whl
+# `signbot train --ray` (python/tests/test_ray_train.py): the CLI `cargo test` built with the trainer.
+export SIGNBOT_CLI="$root/target/debug/signbot"
 "$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
 
 echo "==> target/ holds $(du -sh target 2>/dev/null | cut -f1)"

@@ -108,6 +108,7 @@ Examples:
   signbot train --embodiment h1 --out my_policy/                  # MuJoCo, 1000 iterations
   signbot train --embodiment h1 --backend rapier --out quick/ --iterations 10 --envs 4 --json
   signbot train --embodiment h1 --out my_policy/ --resume my_policy/model_500 --iterations 500
+  signbot train --embodiment h1 --out my_policy/ --envs 64 --ray auto --ray-workers 2   # rollouts on Ray
   signbot run --embodiment h1 --motion clip.npz --policy my_policy/   # use the result";
 
 const EVAL_EXAMPLES: &str = "\

@@ -9,6 +9,8 @@ use signbot_ppo::sim_env::LowerBase;
 // The training itself needs the trainer (candle): in builds with the feature `train` only, so
 // that running a policy builds without it (issue 22). The arguments stay, for `--help`.
 #[cfg(feature = "train")]
+mod ray;
+#[cfg(feature = "train")]
 mod training;
 
 /// Sentences signed by the built-in lexicon for training (none of them is an evaluation
@@ -89,6 +91,30 @@ pub(crate) struct TrainArgs {
     /// Print the final summary as JSON on stdout (the progress bar is hidden).
     #[arg(long)]
     pub(crate) json: bool,
+    /// Run the rollout workers as Ray actors on this cluster: `auto` joins the cluster running
+    /// on this machine or else starts a local one for the run; `HEAD:6379` or
+    /// `ray://HEAD:10001` joins a remote one (every node needs ray and the signbot wheel, and
+    /// must reach this machine's learner port). The same seed and --envs give the same
+    /// training as without --ray.
+    #[arg(long, value_name = "ADDRESS")]
+    pub(crate) ray: Option<String>,
+    /// Rollout workers with --ray; --envs is split evenly between them (it must divide).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=4096))]
+    pub(crate) ray_workers: u64,
+    /// CPUs (and stepping threads) of each rollout worker with --ray.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub(crate) ray_cpus_per_worker: u64,
+    /// Where the learner listens for its workers with --ray (default: 127.0.0.1 on a free port
+    /// for `auto`, else every interface on a free port, announced as this machine's address
+    /// towards the Ray head).
+    #[arg(long, value_name = "HOST:PORT")]
+    pub(crate) ray_listen: Option<String>,
+    /// Seconds the workers may take to connect, and each of their replies (--ray).
+    #[arg(long, default_value_t = 300.0)]
+    pub(crate) ray_timeout: f64,
+    /// The Python interpreter that runs the Ray driver (with ray and the signbot wheel).
+    #[arg(long, default_value = "python3", value_name = "PATH")]
+    pub(crate) python: String,
 }
 
 /// What a trained policy's actions are added to.

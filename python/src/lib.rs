@@ -1,6 +1,7 @@
 //! The native module of the `signbot` Python package (`signbot._native`), built by maturin
-//! (pyo3, abi3 for Python ≥ 3.10): embodiments, motion I/O, retargeting, episodes, policies
-//! and the vectorized SignBot environment behind `signbot.gym`. Arrays cross as numpy arrays;
+//! (pyo3, abi3 for Python ≥ 3.10): embodiments, motion I/O, retargeting, episodes, policies,
+//! the vectorized SignBot environment behind `signbot.gym`, and the rollout worker of
+//! `signbot train --ray` (`signbot.ray.train_workers`). Arrays cross as numpy arrays;
 //! every error of the Rust API is raised as a subclass of `signbot.SignbotError`; the long
 //! calls (retargeting, episodes, environment steps) release the GIL.
 //!
@@ -11,6 +12,7 @@ mod env;
 mod episode;
 mod errors;
 mod motion;
+mod rollout_worker;
 
 use pyo3::prelude::*;
 
@@ -30,6 +32,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(motion::retarget_files, m)?)?;
     m.add_function(wrap_pyfunction!(episode::run_episode, m)?)?;
     m.add_function(wrap_pyfunction!(episode::write_onnx_mlp, m)?)?;
+    m.add_function(wrap_pyfunction!(rollout_worker::serve_rollout_worker, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

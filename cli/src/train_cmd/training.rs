@@ -5,9 +5,9 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use signbot::control::observation::ObservationLayout;
-use signbot::embodiment::LowerBodyKind;
+use signbot::embodiment::{EmbodimentSpec, LowerBodyKind};
 use signbot_ppo::sim_env::{random_upper_body_motions, LowerBase, SimEnvConfig, SimVecEnv};
-use signbot_ppo::{LowerBodyFile, Trainer, TrainerConfig, LOWER_BODY_FILE};
+use signbot_ppo::{LowerBodyFile, Trainer, TrainerConfig, VecEnv, LOWER_BODY_FILE};
 
 use super::TrainArgs;
 use crate::{backends, embodiment_cmd, files, run_cmd};
@@ -40,6 +40,12 @@ fn check_outputs(args: &TrainArgs) -> Result<(), String> {
 #[allow(clippy::too_many_lines)]
 pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
     check_outputs(args)?;
+    // Workers only for training: exporting a checkpoint's policy (0 iterations) steps nothing.
+    let ray = args.ray.as_ref().filter(|_| args.iterations > 0);
+    // --ray's own mistakes (split, interpreter) fail before the motions are built.
+    if let Some(address) = ray {
+        super::ray::precheck(args, address)?;
+    }
     let spec = embodiment_cmd::load(plugins, &args.embodiment)?;
     if spec.lower_body() != LowerBodyKind::Legged {
         return Err(format!(
@@ -86,9 +92,48 @@ pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
         action: env_config.action.clone(),
         base: env_config.base,
     };
-    let motions_count = motions.len();
-    let env =
-        SimVecEnv::new(&spec, backend.as_ref(), &motions, env_config).map_err(|e| e.to_string())?;
+    let run = Run {
+        args,
+        spec: &spec,
+        backend: backend.name(),
+        motions: motions.len(),
+        lower_body: &lower_body,
+    };
+    match ray {
+        None => {
+            let env = SimVecEnv::new(&spec, backend.as_ref(), &motions, env_config)
+                .map_err(|e| e.to_string())?;
+            train_on(&run, env)
+        }
+        Some(address) => {
+            let (env, driver) = super::ray::start(args, address, &spec, &motions, &env_config)?;
+            // The trainer (and with it the workers' connections, which it closes) ends first;
+            // then the driver, whose actors have returned.
+            train_on(&run, env)?;
+            driver.finish()
+        }
+    }
+}
+
+/// What the training run reports about itself.
+struct Run<'a> {
+    args: &'a TrainArgs,
+    spec: &'a EmbodimentSpec,
+    backend: &'a str,
+    motions: usize,
+    lower_body: &'a LowerBodyFile,
+}
+
+/// Trains on `env` (local or remote environments) and reports.
+#[allow(clippy::too_many_lines)]
+fn train_on<E: VecEnv>(run: &Run<'_>, env: E) -> Result<(), String> {
+    let Run {
+        args,
+        spec,
+        lower_body,
+        ..
+    } = *run;
+    let motions_count = run.motions;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let mut trainer = match &args.resume {
@@ -124,7 +169,7 @@ pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     files::write_atomically(
         &args.out.join(LOWER_BODY_FILE),
-        &serde_json::to_string_pretty(&lower_body).expect("serializes"),
+        &serde_json::to_string_pretty(lower_body).expect("serializes"),
     )?;
     if args.iterations == 0 {
         // Export only: the policy of the (resumed) networks, nothing trained.
@@ -133,7 +178,7 @@ pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
         if args.json {
             let summary = serde_json::json!({
                 "embodiment": spec.name(),
-                "backend": backend.name(),
+                "backend": run.backend,
                 "out": args.out.display().to_string(),
                 "exported_only": true,
                 "iteration": trainer.iteration(),
@@ -181,7 +226,7 @@ pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
     if args.json {
         let summary = serde_json::json!({
             "embodiment": spec.name(),
-            "backend": backend.name(),
+            "backend": run.backend,
             "out": args.out.display().to_string(),
             "exported_only": false,
             "iteration": trainer.iteration(),
@@ -189,6 +234,11 @@ pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
             "env_steps": trainer.env_steps(),
             "seconds": started.elapsed().as_secs_f64(),
             "envs": args.envs,
+            "ray": args.ray.as_ref().map(|address| serde_json::json!({
+                "address": address,
+                "workers": args.ray_workers,
+                "envs_per_worker": args.envs / args.ray_workers as usize,
+            })),
             "motions": motions_count,
             "policy": args.out.join(&lower_body.policy).display().to_string(),
             "lower_body": args.out.join(LOWER_BODY_FILE).display().to_string(),
@@ -208,7 +258,7 @@ pub(super) fn run(args: &TrainArgs, plugins: &[PathBuf]) -> Result<(), String> {
         trainer.iteration(),
         trainer.env_steps(),
         started.elapsed().as_secs_f64(),
-        backend.name(),
+        run.backend,
         args.out.display()
     );
     if let Some(s) = last {

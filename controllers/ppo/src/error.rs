@@ -81,6 +81,24 @@ pub enum PpoError {
         /// What is wrong.
         detail: String,
     },
+    /// A remote rollout worker ([`crate::remote_env`]) failed, broke the protocol, closed its
+    /// connection or did not answer in time.
+    #[error("rollout worker {worker} ({peer}): {detail}")]
+    Worker {
+        /// The worker's index (its environments are `worker · E ..`).
+        worker: usize,
+        /// Its address as the learner sees it.
+        peer: String,
+        /// What went wrong.
+        detail: String,
+    },
+    /// Distributed rollouts failed outside any one worker: the workers did not all connect in
+    /// time, or (on a worker) the learner could not be reached, refused it or broke the protocol.
+    #[error("remote rollouts: {detail}")]
+    Remote {
+        /// What went wrong.
+        detail: String,
+    },
     /// The tensor backend (candle) failed.
     #[cfg(feature = "train")]
     #[error("tensor backend: {0}")]

@@ -25,6 +25,10 @@
 //! * `Trainer` (feature `train`): `new`, `train(iterations, callback)` with `IterationStats` per iteration,
 //!   checkpoints (`save`/`resume`: safetensors with every parameter and Adam's moments + JSON),
 //!   `training.csv` and `reward.png`, all written atomically. Nothing is printed.
+//! * [`remote_env`]: rollouts on remote workers (`signbot train --ray`): [`remote_env::RemoteVecEnv`]
+//!   is a [`VecEnv`] whose environments are [`sim_env::SimVecEnv`] batches in other processes
+//!   or machines (Ray actors), reached over TCP, and [`remote_env::serve_worker`] the worker's
+//!   loop; W workers of E environments train bit for bit as one local env of W·E.
 //! * [`PpoPolicy`]: the exported mean network in one self-describing safetensors file, run with
 //!   a plain f32 forward pass (no autodiff at run time); it implements
 //!   [`signbot::control::policy::Policy`], and [`PpoPolicy::weights`] exposes the layers (e.g. for ONNX).
@@ -61,6 +65,7 @@ mod normalizer;
 pub mod policy;
 #[cfg(feature = "train")]
 mod ppo;
+pub mod remote_env;
 #[cfg(feature = "train")]
 mod rng;
 pub mod sim_env;

@@ -76,6 +76,13 @@ pub struct SimEnvConfig {
     pub observation_noise: bool,
     /// Seed of everything (environment e uses seed + e).
     pub seed: u64,
+    /// Index of this batch's first environment in a larger layout split into batches (the
+    /// remote rollout workers of [`crate::remote_env`]): environment e of this batch is
+    /// environment `first_env + e` of the whole — seed `seed + first_env + e`, motion
+    /// `(first_env + e) mod motions` — so W batches of E environments together behave as one
+    /// [`SimVecEnv`] of W·E. 0 (the default) for a batch of its own.
+    #[serde(default)]
+    pub first_env: usize,
 }
 
 impl SimEnvConfig {
@@ -104,6 +111,7 @@ impl SimEnvConfig {
             tracker: TrackerConfig::default(),
             observation_noise: true,
             seed,
+            first_env: 0,
         })
     }
 }
@@ -178,7 +186,8 @@ pub struct SimVecEnv {
 
 impl SimVecEnv {
     /// Builds `config.num_envs` worlds of `spec` on `backend`, environment e playing
-    /// `motions[e % motions.len()]`.
+    /// `motions[(config.first_env + e) % motions.len()]` (errors name environments by
+    /// `first_env + e` too).
     pub fn new(
         spec: &EmbodimentSpec,
         backend: &dyn PhysicsBackend,
@@ -205,7 +214,9 @@ impl SimVecEnv {
             })
             .collect::<Result<_, _>>()?;
         let mut slots = Vec::with_capacity(config.num_envs);
-        for e in 0..config.num_envs {
+        for local in 0..config.num_envs {
+            // The environment's index in the whole layout: its seed and motion.
+            let e = config.first_env.wrapping_add(local);
             let seed = config.seed.wrapping_add(e as u64);
             let world_spec = WorldSpec::for_embodiment(spec).with_seed(seed);
             let world = backend
@@ -299,15 +310,16 @@ impl SimVecEnv {
                     match slot.world.step() {
                         Ok(()) => {}
                         Err(SimError::Diverged { .. }) => {
-                            slot.restart(config).map_err(|x| env_error(e, x))?;
+                            slot.restart(config)
+                                .map_err(|x| env_error(config.first_env + e, x))?;
                             slot.world
                                 .command(Command::Pd {
                                     targets: pose,
                                     feedforward: None,
                                 })
-                                .map_err(|x| env_error(e, x))?;
+                                .map_err(|x| env_error(config.first_env + e, x))?;
                         }
-                        Err(x) => return Err(env_error(e, x)),
+                        Err(x) => return Err(env_error(config.first_env + e, x)),
                     }
                 }
                 Ok(())
@@ -338,7 +350,7 @@ impl VecEnv for SimVecEnv {
             .try_for_each(|(e, (slot, out))| {
                 slot.restart(config)
                     .and_then(|()| slot.observe(out))
-                    .map_err(|x| env_error(e, x))
+                    .map_err(|x| env_error(config.first_env + e, x))
             })
     }
 
@@ -385,7 +397,7 @@ impl VecEnv for SimVecEnv {
                     }
                     slot.observe(out)
                 };
-                run().map_err(|x| env_error(e, x))
+                run().map_err(|x| env_error(config.first_env + e, x))
             })
     }
 }
