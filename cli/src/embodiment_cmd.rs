@@ -3,8 +3,9 @@
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
+use signbot::embodiment::infer_chains::infer_groups;
 use signbot::embodiment::infer_manifest::{guesses, infer_manifest, Guess};
-use signbot::embodiment::{EmbodimentSpec, EmbodimentSummary};
+use signbot::embodiment::{EmbodimentSpec, EmbodimentSummary, JointGroup};
 use signbot::model::{BaseJoint, LoadOptions, RobotModel};
 use signbot::sim::WorldSpec;
 
@@ -374,9 +375,27 @@ fn new(args: &NewArgs) -> Result<(), String> {
         check_name(name).map_err(|why| format!("--name '{}' {why}", name.escape_default()))?;
     }
     crate::files::check_output_dir("--out", out_dir, &[], &[urdf])?;
-    let (model, repairs) = RobotModel::from_urdf_file_with(urdf, base, LoadOptions::lenient())
+    let (mut model, repairs) = RobotModel::from_urdf_file_with(urdf, base, LoadOptions::lenient())
         .map_err(|e| e.to_string())?;
     crate::model_info::warn_repairs(&repairs, true);
+    // A floating robot stands on legs or wheels; with neither (a hand, an arm) it would fall, so
+    // its base is guessed fixed, and said.
+    if model.is_floating() {
+        let groups = infer_groups(&model).groups;
+        let stands = groups
+            .iter()
+            .any(|g| matches!(g, Some(JointGroup::Legs | JointGroup::Wheels)));
+        if !stands {
+            eprintln!(
+                "notice: nothing of '{}' reaches the ground through a joint (no legs or wheels): \
+                 its base is taken as fixed (--fixed-base)",
+                model.name()
+            );
+            model = RobotModel::from_urdf_file_with(urdf, BaseJoint::Fixed, LoadOptions::lenient())
+                .map_err(|e| e.to_string())?
+                .0;
+        }
+    }
     let name = match &args.name {
         Some(name) => name.clone(),
         None => name_from_urdf(model.name())?,

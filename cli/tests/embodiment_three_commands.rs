@@ -267,7 +267,7 @@ fn massless_shoulder_links_get_a_guessed_mass_policy_and_check_passes() {
 #[test]
 fn a_three_finger_humanoid_with_massless_shoulder_links_signs_on_rapier() {
     three_commands(
-        "three_finger_humanoid",
+        "three_finger_massless",
         &signbot_testing::humanoids::three_finger_humanoid(0.0),
         false,
         "rapier",
@@ -288,7 +288,7 @@ fn a_three_finger_humanoid_signs_on_rapier() {
 #[test]
 fn a_three_finger_humanoid_with_massless_shoulder_links_signs_on_mujoco() {
     three_commands(
-        "three_finger_humanoid",
+        "three_finger_massless",
         &signbot_testing::humanoids::three_finger_humanoid(0.0),
         false,
         "mujoco",
@@ -401,5 +401,58 @@ fn retarget_of_a_real_signer_on_an_inferred_manifest_moves_the_arms() {
         .map(|f| reference.q(f)[elbow])
         .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
     assert!(hi - lo > 0.1, "the left elbow moved {} rad", hi - lo);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The project's Linker hand with its manifest taken away: a hand on its own, its finger joints
+/// named without a side (`index_joint1`). `new` takes its base as fixed (nothing reaches the
+/// ground) and the whole hand as one side (the robot's name's), rather than splitting it down
+/// its midline by position; the fingers then sign by the vector method.
+#[test]
+fn linker_hand_urdf_alone_signs_after_new_and_check() {
+    let dir = temp_dir("linker-hand");
+    let urdf = dir.join("linker_hand_right.urdf");
+    std::fs::write(
+        &urdf,
+        std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../embodiments/linker_hand/linker_hand_right.urdf"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let out_dir = dir.join("hand");
+    let new = signbot(&[
+        "embodiment",
+        "new",
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    ok(&new, "embodiment new");
+    assert!(
+        String::from_utf8_lossy(&new.stderr).contains("its base is taken as fixed"),
+        "{}",
+        String::from_utf8_lossy(&new.stderr)
+    );
+    let manifest = std::fs::read_dir(&out_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "toml"))
+        .unwrap();
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    assert!(
+        !text.contains("TODO") && !text.contains("left_hand ="),
+        "{text}"
+    );
+    ok(
+        &signbot(&["embodiment", "check", manifest.to_str().unwrap()]),
+        "embodiment check",
+    );
+    let spec = EmbodimentSpec::from_manifest_file(&manifest).unwrap();
+    assert_eq!(spec.hand_retarget().len(), 1);
+    let metrics = run(&dir, &manifest, "rapier", false).unwrap();
+    assert_eq!(metrics["lower_body"], "pd_stand", "{metrics}");
     std::fs::remove_dir_all(&dir).ok();
 }

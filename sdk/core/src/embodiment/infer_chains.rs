@@ -251,7 +251,21 @@ pub fn infer_groups(model: &RobotModel) -> InferredGroups {
     // Sides: the name, the nearest sided ancestor (names of joints and links on the way up), the
     // position.
     let mut sides: Vec<Option<Side>> = vec![None; n];
+    // A robot whose joints no name or tree places on a side (a hand on its own, named
+    // `index_joint1`…) is not split down its midline by position: it is one side as a whole, the
+    // robot's name's (`…_right`) or, failing that, the right (a guess the manifest marks).
+    let sided_by_name = (0..n).any(|d| {
+        let joint = dof_joint(d);
+        side_of_name(&joint.name).is_some()
+            || side_of_name(&model.links()[joint.child_link].name).is_some()
+    });
+    let whole_robot_side = (!sided_by_name && is_hand_alone(model))
+        .then(|| side_of_name(model.name()).unwrap_or(Side::Right));
     for (d, side) in sides.iter_mut().enumerate() {
+        if whole_robot_side.is_some() {
+            *side = whole_robot_side;
+            continue;
+        }
         let joint = dof_joint(d);
         let mut found = side_of_name(&joint.name)
             .or_else(|| side_of_name(&model.links()[joint.child_link].name));
@@ -359,6 +373,17 @@ pub fn infer_groups(model: &RobotModel) -> InferredGroups {
         sides,
         reasons,
     }
+}
+
+/// Whether every moving joint of a fixed-base model is named a finger's: a hand on its own.
+fn is_hand_alone(model: &RobotModel) -> bool {
+    !model.is_floating()
+        && model.dof() > 0
+        && (0..model.dof()).all(|d| {
+            let joint = &model.joints()[model.dof_joints()[d]];
+            class_of_name(&joint.name) == Some(Class::Finger)
+                || class_of_name(&model.links()[joint.child_link].name) == Some(Class::Finger)
+        })
 }
 
 /// The hand of `side` made of `dofs` (the hand group's DoFs): palm, fingers, scaling; `None` when
