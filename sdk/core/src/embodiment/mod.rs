@@ -33,7 +33,6 @@ pub mod infer_pose;
 mod manifest;
 mod resolve;
 pub mod signer;
-mod skeleton;
 mod summary;
 
 use std::fmt;
@@ -43,7 +42,6 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 
 pub use error::{ManifestError, ManifestProblem};
-pub use skeleton::manifest_skeleton;
 pub use summary::{EmbodimentSummary, GroupCount};
 
 use crate::model::RobotModel;
