@@ -242,6 +242,72 @@ fn retarget_hands_only(
     Ok((reference, report))
 }
 
+/// The per-frame arrays of a reference being built from robot configurations, frame by frame:
+/// what the keypoint retargeters ([`keypoints`], [`position`]) record of each solved frame.
+#[derive(Debug)]
+pub(crate) struct ReferenceFrames {
+    q: Vec<f64>,
+    keypoints: Vec<f64>,
+    root_position: Vec<f64>,
+    root_orientation_xyzw: Vec<f64>,
+}
+
+impl ReferenceFrames {
+    /// Room for `frames` frames of `spec`.
+    pub(crate) fn with_capacity(spec: &EmbodimentSpec, frames: usize) -> Self {
+        Self {
+            q: Vec::with_capacity(frames * spec.model().dof()),
+            keypoints: Vec::with_capacity(frames * spec.keypoints().len() * 3),
+            root_position: Vec::with_capacity(frames * 3),
+            root_orientation_xyzw: Vec::with_capacity(frames * 4),
+        }
+    }
+
+    /// Appends the frame of `configuration` (`nq` values), whose forward kinematics `data` holds:
+    /// its joint positions, the manifest's keypoints and the root pose (the world origin for a
+    /// fixed base).
+    pub(crate) fn push(
+        &mut self,
+        spec: &EmbodimentSpec,
+        data: &signbot_core::model::ModelData,
+        configuration: &[f64],
+    ) {
+        let model = spec.model();
+        self.q.extend_from_slice(&configuration[model.q_offset()..]);
+        for keypoint in spec.keypoints() {
+            self.keypoints.extend(keypoint.position(model, data).iter());
+        }
+        if model.is_floating() {
+            // The configuration's base is position then quaternion xyzw.
+            self.root_position.extend_from_slice(&configuration[0..3]);
+            self.root_orientation_xyzw
+                .extend_from_slice(&configuration[3..7]);
+        } else {
+            self.root_position.extend_from_slice(&[0.0; 3]);
+            self.root_orientation_xyzw
+                .extend_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+        }
+    }
+
+    /// The reference at `fps` ([`assemble_reference`]).
+    pub(crate) fn finish(
+        self,
+        spec: &EmbodimentSpec,
+        fps: f64,
+        text: Option<String>,
+    ) -> RobotReference {
+        assemble_reference(
+            spec,
+            fps,
+            self.q,
+            self.keypoints,
+            self.root_position,
+            self.root_orientation_xyzw,
+            text,
+        )
+    }
+}
+
 /// A retargeted reference from its per-frame arrays, with velocities by central differences
 /// (one-sided at the ends).
 pub(crate) fn assemble_reference(

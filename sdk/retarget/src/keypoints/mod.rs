@@ -296,7 +296,7 @@ pub fn retarget_keypoints(
     clip.validate()
         .map_err(|source| KeypointRetargetError::InvalidClip { source })?;
     let model = spec.model();
-    let (qo, dof) = (model.q_offset(), model.dof());
+    let qo = model.q_offset();
     let hz = spec.rates().control_hz;
     let frames = output_frames(clip, hz)
         .map_err(|detail| KeypointRetargetError::TooManyFrames { detail })?;
@@ -360,11 +360,7 @@ pub fn retarget_keypoints(
         a.prime(first);
     }
 
-    let keypoint_count = spec.keypoints().len();
-    let mut q = Vec::with_capacity(frames * dof);
-    let mut keypoints = Vec::with_capacity(frames * keypoint_count * 3);
-    let mut root_position = Vec::with_capacity(frames * 3);
-    let mut root_orientation = Vec::with_capacity(frames * 4);
+    let mut recorded = crate::ReferenceFrames::with_capacity(spec, frames);
     let mut configuration = default_q.clone();
     let mut data = model.data();
     let mut written: Vec<(usize, f64)> = Vec::new();
@@ -394,28 +390,9 @@ pub fn retarget_keypoints(
             a.set_hands(&written);
             a.measure(&data);
         }
-        q.extend_from_slice(&configuration[qo..]);
-        for keypoint in spec.keypoints() {
-            keypoints.extend(keypoint.position(model, &data).iter());
-        }
-        if model.is_floating() {
-            // The configuration's base is position then quaternion xyzw.
-            root_position.extend_from_slice(&configuration[0..3]);
-            root_orientation.extend_from_slice(&configuration[3..7]);
-        } else {
-            root_position.extend_from_slice(&[0.0; 3]);
-            root_orientation.extend_from_slice(&[0.0, 0.0, 0.0, 1.0]);
-        }
+        recorded.push(spec, &data, &configuration);
     }
-    let reference = crate::assemble_reference(
-        spec,
-        hz,
-        q,
-        keypoints,
-        root_position,
-        root_orientation,
-        clip.text.clone(),
-    );
+    let reference = recorded.finish(spec, hz, clip.text.clone());
     let hands: Vec<HandTrackReport> = tracks.iter().map(HandTrack::report).collect();
     let report = KeypointRetargetReport {
         frames,

@@ -298,7 +298,7 @@ pub fn retarget_keypoint_positions(
         });
     }
     let model = spec.model();
-    let (qo, dof) = (model.q_offset(), model.dof());
+    let qo = model.q_offset();
     let hz = spec.rates().control_hz;
     let frames = sample::output_frames(clip, hz)
         .map_err(|detail| PositionRetargetError::TooManyFrames { detail })?;
@@ -331,11 +331,7 @@ pub fn retarget_keypoint_positions(
         .collect();
     let (mut arm_errors, mut palm_errors) = (Vec::new(), Vec::new());
     let mut iterations = 0;
-    let keypoint_count = spec.keypoints().len();
-    let mut q = Vec::with_capacity(frames * dof);
-    let mut keypoints = Vec::with_capacity(frames * keypoint_count * 3);
-    let mut root_position = Vec::with_capacity(frames * 3);
-    let mut root_orientation = Vec::with_capacity(frames * 4);
+    let mut recorded = crate::ReferenceFrames::with_capacity(spec, frames);
     for k in 0..frames {
         let t = k as f64 / hz;
         for hand in hands.iter_mut() {
@@ -371,27 +367,9 @@ pub fn retarget_keypoint_positions(
         }
         kinematics::forward_kinematics(model, &mut data, &configuration)
             .map_err(|source| PositionRetargetError::Kinematics { frame: k, source })?;
-        q.extend_from_slice(&configuration[qo..]);
-        for keypoint in spec.keypoints() {
-            keypoints.extend(keypoint.position(model, &data).iter());
-        }
-        if model.is_floating() {
-            root_position.extend_from_slice(&configuration[0..3]);
-            root_orientation.extend_from_slice(&configuration[3..7]);
-        } else {
-            root_position.extend_from_slice(&[0.0; 3]);
-            root_orientation.extend_from_slice(&[0.0, 0.0, 0.0, 1.0]);
-        }
+        recorded.push(spec, &data, &configuration);
     }
-    let reference = crate::assemble_reference(
-        spec,
-        hz,
-        q,
-        keypoints,
-        root_position,
-        root_orientation,
-        clip.text.clone(),
-    );
+    let reference = recorded.finish(spec, hz, clip.text.clone());
     let report = PositionRetargetReport {
         frames,
         arms: arms.iter().map(|a| a.side).collect(),
