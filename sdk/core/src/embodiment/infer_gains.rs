@@ -18,6 +18,8 @@ use crate::dynamics::crba;
 use crate::kinematics::{forward_kinematics, link_pose};
 use crate::model::{JointKind, RobotModel};
 
+use super::infer_chains::subtree_links;
+
 /// Target closed-loop bandwidth \[Hz\]: signing's hand and arm motion lies below about 3 Hz
 /// (fingerspelling at 5–6 letters per second is the fastest), so a few hertz of margin.
 pub const BANDWIDTH_HZ: f64 = 5.0;
@@ -163,24 +165,6 @@ pub fn infer_gains(model: &RobotModel, q: &[f64]) -> Option<Vec<InferredGains>> 
         });
     }
     Some(out)
-}
-
-/// The links a joint with child link `child` moves: the child and everything below it.
-fn subtree_links(model: &RobotModel, child: usize) -> Vec<usize> {
-    let mut out = vec![child];
-    let mut i = 0;
-    while i < out.len() {
-        let l = out[i];
-        out.extend(
-            model
-                .joints()
-                .iter()
-                .filter(|j| j.parent_link == l)
-                .map(|j| j.child_link),
-        );
-        i += 1;
-    }
-    out
 }
 
 #[cfg(test)]
