@@ -27,6 +27,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::PyVecEnv>()?;
     m.add_function(wrap_pyfunction!(motion::read_motion, m)?)?;
     m.add_function(wrap_pyfunction!(motion::read_reference, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::_reference_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(motion::retarget, m)?)?;
     m.add_function(wrap_pyfunction!(motion::retarget_file, m)?)?;
     m.add_function(wrap_pyfunction!(motion::retarget_files, m)?)?;

@@ -162,6 +162,29 @@ pub(crate) struct PyReference {
 
 #[pymethods]
 impl PyReference {
+    /// A copy (the reference is immutable: the same data).
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    /// A deep copy, as `gymnasium.make` takes of an environment's keyword arguments (its env
+    /// checker re-makes the environment from them).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
+    }
+
+    /// Pickling (Ray, multiprocessing): the reference in signbot's binary format, exact.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, pyo3::types::PyBytes>,))> {
+        let bytes = mio::reference_to_binary(&self.reference).map_err(errors::motion)?;
+        let rebuild = py
+            .import("signbot._native")?
+            .getattr("_reference_from_bytes")?;
+        Ok((rebuild, (pyo3::types::PyBytes::new(py, &bytes),)))
+    }
+
     #[getter]
     fn embodiment(&self) -> &str {
         &self.reference.embodiment
@@ -257,6 +280,14 @@ pub(crate) fn read_motion(py: Python<'_>, path: PathBuf) -> PyResult<PyMotion> {
         .detach(|| mio::read_motion(&path))
         .map_err(errors::motion)?;
     Ok(PyMotion { motion })
+}
+
+/// A reference from signbot's binary format (how a pickled [`PyReference`] comes back).
+#[pyfunction]
+pub(crate) fn _reference_from_bytes(bytes: &[u8]) -> PyResult<PyReference> {
+    let reference = mio::reference_from_bytes(bytes, std::path::Path::new("<pickled reference>"))
+        .map_err(errors::motion)?;
+    Ok(PyReference { reference })
 }
 
 /// Reads a robot reference file (JSON or binary).

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import os
+import pickle
 
 import gymnasium
 import numpy as np
@@ -26,6 +28,19 @@ def test_the_environments_are_registered():
     obs, info = env.reset(seed=1)
     assert env.observation_space.contains(obs)
     env.close()
+
+
+def test_check_env_passes_through_make_with_references_and_references_pickle(h1_reference):
+    # gymnasium's checker re-makes the environment from a deep copy of make's keyword arguments.
+    env = gymnasium.make("signbot/H1Sign-v0", motions=[h1_reference])
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+    back = pickle.loads(pickle.dumps(h1_reference))
+    np.testing.assert_array_equal(back.q, h1_reference.q)
+    assert back.embodiment == h1_reference.embodiment and back.fps == h1_reference.fps
+    assert copy.deepcopy(h1_reference).frames == h1_reference.frames
+    with pytest.raises(signbot.MotionError):
+        signbot._native._reference_from_bytes(b"not a reference")
 
 
 def test_single_env_passes_check_env(h1_reference):
