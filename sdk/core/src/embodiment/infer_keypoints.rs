@@ -100,18 +100,7 @@ pub fn infer_keypoints(
     }
     for side in [Side::Left, Side::Right] {
         let prefix = prefix_of(side);
-        let (arm_group, wrist_group, hand_group) = match side {
-            Side::Left => (
-                JointGroup::LeftArm,
-                JointGroup::LeftWrist,
-                JointGroup::LeftHand,
-            ),
-            Side::Right => (
-                JointGroup::RightArm,
-                JointGroup::RightWrist,
-                JointGroup::RightHand,
-            ),
-        };
+        let [arm_group, wrist_group, hand_group] = JointGroup::limb(side);
         let arm = chain(&|d| groups[d] == Some(arm_group) || groups[d] == Some(wrist_group));
         let Some(&first) = arm.first() else { continue };
         let shoulder = dof_link(first);

@@ -128,6 +128,14 @@ impl JointGroup {
         Self::Head,
     ];
 
+    /// The arm, wrist and hand groups of one side, shoulder outward.
+    pub fn limb(side: crate::side::Side) -> [Self; 3] {
+        match side {
+            crate::side::Side::Left => [Self::LeftArm, Self::LeftWrist, Self::LeftHand],
+            crate::side::Side::Right => [Self::RightArm, Self::RightWrist, Self::RightHand],
+        }
+    }
+
     /// The group's key in the manifest's `[groups]` table.
     pub fn key(self) -> &'static str {
         match self {

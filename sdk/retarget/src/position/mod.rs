@@ -199,18 +199,7 @@ fn arms(spec: &EmbodimentSpec) -> Vec<Arm> {
         ) else {
             continue;
         };
-        let (arm_group, wrist_group, hand_group) = match side {
-            Side::Left => (
-                JointGroup::LeftArm,
-                JointGroup::LeftWrist,
-                JointGroup::LeftHand,
-            ),
-            Side::Right => (
-                JointGroup::RightArm,
-                JointGroup::RightWrist,
-                JointGroup::RightHand,
-            ),
-        };
+        let [arm_group, wrist_group, hand_group] = JointGroup::limb(side);
         let path = ancestors(hand.0);
         let on_path = |d: &usize| path.contains(&model.joints()[model.dof_joints()[*d]].child_link);
         let mut dofs: Vec<usize> = spec.group(arm_group);
